@@ -1,0 +1,340 @@
+//! The frame types and their contents.
+
+use crate::error::{DecodeError, Field};
+use crate::types::{BridgeMode, ControllerMode, FaultFlags, Wing, WingMask};
+
+/// Upper bound of [`CommandKind::SetDsa::mu`] (inclusive).
+pub const MU_MAX: f32 = 1.0e4;
+/// Upper bound of [`CommandKind::SetDsa::r3_per_s`] (inclusive), in 1/s.
+pub const R3_MAX_PER_S: f32 = 1.0e4;
+/// Upper bound of [`CommandKind::SetSync::frequency_hz`] (inclusive), in Hz.
+pub const SYNC_FREQUENCY_MAX_HZ: f32 = 1000.0;
+
+/// One wing's state over one PWM period (firmware → host), sent once per period per wing.
+///
+/// Float fields are sent as they are, NaN and infinities included: a non-finite value is
+/// what the [`FaultFlags`] then explain, and the log should show it. Only the enum and
+/// flag bytes are validated on decode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Which wing this sample describes.
+    pub wing: Wing,
+    /// Index of the PWM period, counted from controller start; wraps at `u32::MAX`.
+    pub period_index: u32,
+    /// Terminal voltage OUT1, volts (after undoing the divider).
+    pub v1_v: f32,
+    /// Terminal voltage OUT2, volts.
+    pub v2_v: f32,
+    /// Estimated wing-motor speed, rad/s.
+    pub omega_est_rad_s: f32,
+    /// Whether `omega_est_rad_s` is a valid estimate this period.
+    pub omega_valid: bool,
+    /// dSA filter output τ_D (the controller's `tau_d`).
+    pub tau_d: f32,
+    /// Signed duty applied for the next period, in [-1, 1]; the sign is the direction.
+    pub duty: f32,
+    /// Bridge state commanded for the next period.
+    pub bridge: BridgeMode,
+    /// Controller mode in force.
+    pub controller_mode: ControllerMode,
+    /// Faults seen this period.
+    pub faults: FaultFlags,
+    /// Measured supply voltage, volts.
+    pub supply_v: f32,
+}
+
+/// A parameter or mode change (host → firmware) for one or both wings.
+///
+/// A decoded `Command` is always valid ([`Command::validate`] passed), so a receiver can
+/// apply it whole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    /// Wings the command applies to.
+    pub wings: WingMask,
+    /// What to change.
+    pub kind: CommandKind,
+}
+
+/// What a [`Command`] changes. Each variant is its own frame type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CommandKind {
+    /// New dSA parameters.
+    SetDsa {
+        /// Feedback gain μ: finite, `0 < mu <= 1e4` ([`MU_MAX`]).
+        mu: f32,
+        /// Filter rate r3 in 1/s: finite, `0 < r3_per_s <= 1e4` ([`R3_MAX_PER_S`]).
+        r3_per_s: f32,
+        /// Filter factor κ: finite, `0 < kappa < 1`.
+        kappa: f32,
+    },
+    /// New limit of the absolute duty.
+    SetDutyLimit {
+        /// Largest `|duty|`: finite, `0 < duty_max < 1`.
+        duty_max: f32,
+    },
+    /// Switch the controller mode (filter state is kept).
+    SetMode {
+        /// The new mode.
+        mode: ControllerMode,
+    },
+    /// New synchronous-drive waveform `amplitude * sin(2 pi frequency_hz t + phase_rad)`.
+    SetSync {
+        /// Duty amplitude: finite, `0 <= amplitude <= 1`.
+        amplitude: f32,
+        /// Frequency in Hz: finite, `0 <= frequency_hz <= 1000` ([`SYNC_FREQUENCY_MAX_HZ`]).
+        frequency_hz: f32,
+        /// Phase in rad: finite.
+        phase_rad: f32,
+    },
+}
+
+impl Command {
+    /// Checks every value against its documented range; `Err` names the first field that
+    /// fails (in wire order). Non-finite values always fail.
+    ///
+    /// ```
+    /// use dsa_telemetry::{Command, CommandKind, Field, WingMask};
+    /// let bad = Command {
+    ///     wings: WingMask::LEFT,
+    ///     kind: CommandKind::SetDsa { mu: 1.0, r3_per_s: 50.0, kappa: 1.0 },
+    /// };
+    /// assert_eq!(bad.validate(), Err(Field::Kappa));
+    /// ```
+    pub fn validate(&self) -> Result<(), Field> {
+        match self.kind {
+            CommandKind::SetDsa {
+                mu,
+                r3_per_s,
+                kappa,
+            } => {
+                check(mu.is_finite() && mu > 0.0 && mu <= MU_MAX, Field::Mu)?;
+                check(
+                    r3_per_s.is_finite() && r3_per_s > 0.0 && r3_per_s <= R3_MAX_PER_S,
+                    Field::R3PerS,
+                )?;
+                check(
+                    kappa.is_finite() && kappa > 0.0 && kappa < 1.0,
+                    Field::Kappa,
+                )
+            }
+            CommandKind::SetDutyLimit { duty_max } => check(
+                duty_max.is_finite() && duty_max > 0.0 && duty_max < 1.0,
+                Field::DutyMax,
+            ),
+            CommandKind::SetMode { .. } => Ok(()),
+            CommandKind::SetSync {
+                amplitude,
+                frequency_hz,
+                phase_rad,
+            } => {
+                check(
+                    amplitude.is_finite() && (0.0..=1.0).contains(&amplitude),
+                    Field::Amplitude,
+                )?;
+                check(
+                    frequency_hz.is_finite()
+                        && (0.0..=SYNC_FREQUENCY_MAX_HZ).contains(&frequency_hz),
+                    Field::FrequencyHz,
+                )?;
+                check(phase_rad.is_finite(), Field::PhaseRad)
+            }
+        }
+    }
+
+    /// The frame type this command is sent as.
+    ///
+    /// ```
+    /// use dsa_telemetry::{Command, CommandKind, ControllerMode, FrameType, WingMask};
+    /// let c = Command { wings: WingMask::BOTH, kind: CommandKind::SetMode { mode: ControllerMode::Off } };
+    /// assert_eq!(c.frame_type(), FrameType::SetMode);
+    /// ```
+    pub const fn frame_type(&self) -> FrameType {
+        match self.kind {
+            CommandKind::SetDsa { .. } => FrameType::SetDsa,
+            CommandKind::SetDutyLimit { .. } => FrameType::SetDutyLimit,
+            CommandKind::SetMode { .. } => FrameType::SetMode,
+            CommandKind::SetSync { .. } => FrameType::SetSync,
+        }
+    }
+}
+
+fn check(ok: bool, field: Field) -> Result<(), Field> {
+    if ok {
+        Ok(())
+    } else {
+        Err(field)
+    }
+}
+
+/// Command bookkeeping (firmware → host), sent after each command frame and periodically.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Status {
+    /// Commands accepted and applied since reset (saturating).
+    pub accepted: u32,
+    /// Frames received and rejected since reset (saturating), whatever the reason.
+    pub rejected: u32,
+    /// Sequence number of the last accepted command: the acknowledgement.
+    pub last_accepted_seq: u16,
+    /// Why the last rejected frame was rejected; `None` if none has been.
+    pub last_reject: Option<DecodeError>,
+}
+
+/// The content of a frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Message {
+    /// Per-period sample of one wing (firmware → host).
+    Sample(Sample),
+    /// Parameter or mode change (host → firmware).
+    Command(Command),
+    /// Command counters and acknowledgement (firmware → host).
+    Status(Status),
+}
+
+impl Message {
+    /// The frame type this message is sent as.
+    ///
+    /// ```
+    /// use dsa_telemetry::{FrameType, Message, Status};
+    /// let m = Message::Status(Status { accepted: 0, rejected: 0, last_accepted_seq: 0, last_reject: None });
+    /// assert_eq!(m.frame_type(), FrameType::Status);
+    /// ```
+    pub const fn frame_type(&self) -> FrameType {
+        match self {
+            Self::Sample(_) => FrameType::Sample,
+            Self::Status(_) => FrameType::Status,
+            Self::Command(c) => c.frame_type(),
+        }
+    }
+}
+
+impl From<Sample> for Message {
+    fn from(s: Sample) -> Self {
+        Self::Sample(s)
+    }
+}
+
+impl From<Command> for Message {
+    fn from(c: Command) -> Self {
+        Self::Command(c)
+    }
+}
+
+impl From<Status> for Message {
+    fn from(s: Status) -> Self {
+        Self::Status(s)
+    }
+}
+
+/// A whole frame: sequence number and message. The version byte is implied ([`crate::VERSION`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Sender's sequence number; each sender counts its own frames, wrapping at `u16::MAX`.
+    pub seq: u16,
+    /// The content.
+    pub message: Message,
+}
+
+impl Frame {
+    /// A frame from a sequence number and anything convertible to a [`Message`].
+    ///
+    /// ```
+    /// use dsa_telemetry::{Frame, Status};
+    /// let f = Frame::new(3, Status { accepted: 1, rejected: 0, last_accepted_seq: 2, last_reject: None });
+    /// assert_eq!(f.seq, 3);
+    /// ```
+    pub fn new(seq: u16, message: impl Into<Message>) -> Self {
+        Self {
+            seq,
+            message: message.into(),
+        }
+    }
+}
+
+/// Frame type codes (the second payload byte) with their fixed body lengths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FrameType {
+    /// [`Sample`], code `0x01`, 34-byte body.
+    Sample = 0x01,
+    /// [`Status`], code `0x02`, 12-byte body.
+    Status = 0x02,
+    /// [`CommandKind::SetDsa`], code `0x10`, 13-byte body.
+    SetDsa = 0x10,
+    /// [`CommandKind::SetDutyLimit`], code `0x11`, 5-byte body.
+    SetDutyLimit = 0x11,
+    /// [`CommandKind::SetMode`], code `0x12`, 2-byte body.
+    SetMode = 0x12,
+    /// [`CommandKind::SetSync`], code `0x13`, 13-byte body.
+    SetSync = 0x13,
+}
+
+impl FrameType {
+    /// Largest body of any type (that of [`FrameType::Sample`]).
+    pub const MAX_BODY_LEN: usize = 34;
+
+    /// Every frame type, in code order.
+    pub const ALL: [Self; 6] = [
+        Self::Sample,
+        Self::Status,
+        Self::SetDsa,
+        Self::SetDutyLimit,
+        Self::SetMode,
+        Self::SetSync,
+    ];
+
+    /// Wire code.
+    ///
+    /// ```
+    /// assert_eq!(dsa_telemetry::FrameType::SetSync.code(), 0x13);
+    /// ```
+    pub const fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// Frame type for a wire code, `None` for unknown codes.
+    ///
+    /// ```
+    /// use dsa_telemetry::FrameType;
+    /// assert_eq!(FrameType::from_code(0x02), Some(FrameType::Status));
+    /// assert_eq!(FrameType::from_code(0x03), None);
+    /// ```
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            0x01 => Some(Self::Sample),
+            0x02 => Some(Self::Status),
+            0x10 => Some(Self::SetDsa),
+            0x11 => Some(Self::SetDutyLimit),
+            0x12 => Some(Self::SetMode),
+            0x13 => Some(Self::SetSync),
+            _ => None,
+        }
+    }
+
+    /// Fixed body length in bytes (between the sequence number and the CRC).
+    ///
+    /// ```
+    /// assert_eq!(dsa_telemetry::FrameType::SetMode.body_len(), 2);
+    /// ```
+    pub const fn body_len(self) -> usize {
+        match self {
+            Self::Sample => 34,
+            Self::Status => 12,
+            Self::SetDsa | Self::SetSync => 13,
+            Self::SetDutyLimit => 5,
+            Self::SetMode => 2,
+        }
+    }
+
+    /// Whether this type carries a [`Command`] (host → firmware).
+    ///
+    /// ```
+    /// use dsa_telemetry::FrameType;
+    /// assert!(FrameType::SetDsa.is_command());
+    /// assert!(!FrameType::Sample.is_command());
+    /// ```
+    pub const fn is_command(self) -> bool {
+        matches!(
+            self,
+            Self::SetDsa | Self::SetDutyLimit | Self::SetMode | Self::SetSync
+        )
+    }
+}
