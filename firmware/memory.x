@@ -1,0 +1,7 @@
+/* STM32G431CB: 128 KiB flash, 32 KiB SRAM (SRAM1 16 KiB + SRAM2 6 KiB + CCM SRAM 10 KiB
+   aliased; the contiguous SRAM1+SRAM2 block at 0x2000_0000 is 22 KiB). */
+MEMORY
+{
+  FLASH : ORIGIN = 0x08000000, LENGTH = 128K
+  RAM   : ORIGIN = 0x20000000, LENGTH = 22K
+}

@@ -1,0 +1,38 @@
+//! The board-independent control path, shared by the STM32G431 firmware, the QEMU board
+//! and the host reference (`host-check/`): plain Rust, no peripheral access.
+//!
+//! - [`timing`]: timer prescaler/period, bridge command → TB9051FTG compare values, and
+//!   the per-period ADC trigger schedule built from dsa-core's `SamplePlan`.
+//! - [`wing`]: one wing's period: `Controller::tick`, fault logic, next compare values;
+//!   applying telemetry commands all-or-nothing.
+//! - [`guard`]: latched board faults (DIAG, watchdog reset).
+//! - [`adc`]: ADC counts → volts through the resistor dividers.
+//! - [`report`]: packing a period into a telemetry `Sample` and a QEMU output record.
+
+pub mod adc;
+pub mod guard;
+pub mod report;
+pub mod timing;
+pub mod wing;
+
+use dsa_core::controller::{ControllerConfig, StallGuardConfig};
+use dsa_core::ConfigError;
+
+/// Stall guard of the firmware: 0.25 s of `|duty| ≥ 0.2` with `|ω̂| < 5 rad/s` coasts the
+/// wing (0.25 s is more than five flapping half-cycles at 22 Hz, where the speed crosses
+/// zero while the drive peaks; 5 rad/s is ≈ 0.08 V of back-EMF).
+pub const STALL: StallGuardConfig = StallGuardConfig {
+    timeout_s: 0.25,
+    omega_min_rad_s: 5.0,
+    duty_min: 0.2,
+};
+
+/// The controller configuration the firmware boots with: dsa-core's defaults (the paper's
+/// nominal point: μ = 125, r3 = 60 s⁻¹, κ = 0.5, synchronised estimator, Ke = 0.0157) at
+/// `pwm_hz`, with the stall guard on.
+pub fn default_config(pwm_hz: f32) -> Result<ControllerConfig, ConfigError> {
+    ControllerConfig::builder()
+        .pwm_hz(pwm_hz)
+        .stall(STALL)
+        .try_build()
+}

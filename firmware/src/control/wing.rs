@@ -1,0 +1,236 @@
+//! One wing's control path: samples → `dsa_core::Controller::tick` → fault logic →
+//! compare values and CC4 schedule for the next period. Identical on the STM32G431 (called
+//! from the ADC interrupt) and on the QEMU board (called from the stimulus replay).
+
+use dsa_core::controller::{Controller, ControllerConfig, Fault, Mode, TickInput, TickOutput};
+use dsa_core::estimator::TerminalSample;
+use dsa_core::mapper::{BridgeCommand, Direction};
+use dsa_telemetry::{BridgeMode, CommandKind, ControllerMode, FaultFlags};
+
+use super::guard::FaultLatch;
+use super::timing::{BridgeSetting, PwmTiming, Schedule, ScheduleLimits};
+
+/// The inputs of one period, as the board measured them.
+#[derive(Clone, Copy, Debug)]
+pub struct PeriodInput<'a> {
+    /// Synchronised samples taken where the previous plan said (volts).
+    pub samples: &'a [TerminalSample],
+    /// Supply voltage (V).
+    pub supply_v: f32,
+    /// DIAG was low at the mid-drive check of this period (a driver fault).
+    pub diag_fault: bool,
+}
+
+/// What the board applies for the next period, plus what telemetry reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PeriodOutput {
+    /// The controller's output for this tick.
+    pub tick: TickOutput,
+    /// The command after the board's fault logic (what is applied).
+    pub command: BridgeCommand,
+    /// Compare values for CCR1..3.
+    pub setting: BridgeSetting,
+    /// CC4 events (ADC triggers) of the next period.
+    pub schedule: Schedule,
+    /// Faults of this period, latched ones included (dsa-telemetry layout).
+    pub faults: FaultFlags,
+}
+
+/// Why a command was refused (nothing of it was applied).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CommandError {
+    /// The resulting controller configuration did not validate.
+    Config(dsa_core::ConfigError),
+}
+
+/// One wing.
+#[derive(Clone, Copy, Debug)]
+pub struct Wing {
+    controller: Controller,
+    timing: PwmTiming,
+    limits: ScheduleLimits,
+    latch: FaultLatch,
+}
+
+impl Wing {
+    /// A wing in `Mode::Off` (coast). `timing` must give the same period as `cfg`.
+    pub fn new(cfg: ControllerConfig, timing: PwmTiming, limits: ScheduleLimits) -> Self {
+        Self {
+            controller: Controller::new(cfg),
+            timing,
+            limits,
+            latch: FaultLatch::default(),
+        }
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The timer setting.
+    pub fn timing(&self) -> &PwmTiming {
+        &self.timing
+    }
+
+    /// Latched board faults.
+    pub fn latched(&self) -> FaultFlags {
+        self.latch.flags()
+    }
+
+    /// Latches a fault found outside the tick (e.g. a watchdog reset at boot): the wing
+    /// coasts until the next mode command.
+    pub fn latch_fault(&mut self, flags: FaultFlags) {
+        self.latch.latch(flags);
+    }
+
+    /// The schedule of the first period after start-up (coast, supply only or the coast
+    /// plan's samples).
+    pub fn initial_schedule(&self) -> Schedule {
+        Schedule::build(
+            &BridgeSetting::COAST,
+            &self.controller.last_output().next_plan,
+            &self.timing,
+            &self.limits,
+        )
+    }
+
+    /// Runs one period: the controller tick, then the board's fault logic. Any fault
+    /// (controller or latched) gives coast.
+    pub fn period(&mut self, input: &PeriodInput<'_>) -> PeriodOutput {
+        let tick = self.controller.tick(&TickInput {
+            sync_samples: input.samples,
+            supply_v: input.supply_v,
+        });
+        if input.diag_fault {
+            self.latch.latch(FaultFlags::DRIVER_DIAG);
+        }
+        let mut faults = self.latch.flags();
+        if let Some(f) = tick.fault {
+            faults.insert(fault_flag(f));
+        }
+        let command = if faults.is_empty() {
+            tick.command
+        } else {
+            BridgeCommand::Coast
+        };
+        let setting = BridgeSetting::from_command(&command, &self.timing);
+        let schedule = Schedule::build(&setting, &tick.next_plan, &self.timing, &self.limits);
+        PeriodOutput {
+            tick,
+            command,
+            setting,
+            schedule,
+            faults,
+        }
+    }
+
+    /// Applies a decoded, range-checked telemetry command, or nothing at all: the new
+    /// configuration is built and validated first and swapped in only if valid. A mode
+    /// command also clears the latched board faults (and the controller's stall latch).
+    pub fn apply(&mut self, kind: &CommandKind) -> Result<(), CommandError> {
+        let cfg = *self.controller.config();
+        let new_cfg = match *kind {
+            CommandKind::SetMode { mode } => {
+                self.controller.set_mode(core_mode(mode));
+                self.latch.clear();
+                return Ok(());
+            }
+            CommandKind::SetDsa {
+                mu,
+                r3_per_s,
+                kappa,
+            } => {
+                let dsa = cfg
+                    .dsa()
+                    .to_builder()
+                    .mu(mu)
+                    .r3_per_s(r3_per_s)
+                    .kappa(kappa)
+                    .try_build()
+                    .map_err(CommandError::Config)?;
+                cfg.to_builder().dsa(dsa).try_build()
+            }
+            CommandKind::SetDutyLimit { duty_max } => {
+                let mut m = *cfg.mapper();
+                m.duty_max = duty_max;
+                cfg.to_builder().mapper(m).try_build()
+            }
+            CommandKind::SetSync {
+                amplitude,
+                frequency_hz,
+                phase_rad,
+            } => {
+                let mut s = *cfg.sync();
+                s.amplitude = amplitude;
+                s.frequency_hz = frequency_hz;
+                s.phase_rad = phase_rad;
+                cfg.to_builder().sync(s).try_build()
+            }
+        }
+        .map_err(CommandError::Config)?;
+        self.controller.set_config(new_cfg);
+        Ok(())
+    }
+}
+
+/// The telemetry bit of a controller fault.
+pub fn fault_flag(f: Fault) -> FaultFlags {
+    match f {
+        Fault::NonFiniteSample => FaultFlags::NON_FINITE_SAMPLE,
+        Fault::SupplyOutOfRange => FaultFlags::SUPPLY_OUT_OF_RANGE,
+        Fault::EstimateLost => FaultFlags::ESTIMATE_LOST,
+        Fault::NonFiniteOutput => FaultFlags::NON_FINITE_OUTPUT,
+        Fault::Stall => FaultFlags::STALL,
+    }
+}
+
+/// The controller mode for a telemetry mode.
+pub fn core_mode(m: ControllerMode) -> Mode {
+    match m {
+        ControllerMode::Off => Mode::Off,
+        ControllerMode::Async => Mode::Async,
+        ControllerMode::Sync => Mode::Sync,
+    }
+}
+
+/// The telemetry mode for a controller mode.
+pub fn telemetry_mode(m: Mode) -> ControllerMode {
+    match m {
+        Mode::Off => ControllerMode::Off,
+        Mode::Async => ControllerMode::Async,
+        Mode::Sync => ControllerMode::Sync,
+    }
+}
+
+/// The telemetry bridge mode of a command.
+pub fn bridge_mode(c: &BridgeCommand) -> BridgeMode {
+    match *c {
+        BridgeCommand::Coast => BridgeMode::Coast,
+        BridgeCommand::Brake => BridgeMode::Brake,
+        BridgeCommand::Drive {
+            direction: Direction::Forward,
+            ..
+        } => BridgeMode::Forward,
+        BridgeCommand::Drive {
+            direction: Direction::Reverse,
+            ..
+        } => BridgeMode::Reverse,
+    }
+}
+
+/// Output-record code of a command: 0 coast, 1 forward, 2 reverse, 3 brake.
+pub fn command_code(c: &BridgeCommand) -> u32 {
+    match *c {
+        BridgeCommand::Coast => 0,
+        BridgeCommand::Drive {
+            direction: Direction::Forward,
+            ..
+        } => 1,
+        BridgeCommand::Drive {
+            direction: Direction::Reverse,
+            ..
+        } => 2,
+        BridgeCommand::Brake => 3,
+    }
+}
