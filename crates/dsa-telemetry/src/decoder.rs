@@ -226,3 +226,120 @@ impl<const N: usize> Iterator for Feed<'_, '_, N> {
         None
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Decoder;
+    use crate::cobs;
+    use proptest::prelude::*;
+
+    /// Feeds `stuffed` (no terminator) and returns what the decoder unstuffed, or `None` if
+    /// it flagged an error or is still inside a block. Reads the private buffer, so that
+    /// the COBS layer is checked on its own, before any frame parsing.
+    fn unstuff<const N: usize>(stuffed: &[u8]) -> Option<Vec<u8>> {
+        let mut rx = Decoder::<N>::new();
+        for &b in stuffed {
+            assert_eq!(rx.push(b), None, "no result before the terminator");
+        }
+        if rx.error.is_some() || rx.block_left != 0 {
+            return None;
+        }
+        Some(rx.buf[..rx.len].to_vec())
+    }
+
+    fn stuff(src: &[u8]) -> Vec<u8> {
+        let mut out = vec![0u8; cobs::max_encoded_len(src.len())];
+        let n = cobs::encode(src, &mut out).expect("buffer of max_encoded_len suffices");
+        out.truncate(n);
+        out
+    }
+
+    // Checks the encoder and the streaming unstuffer against the worked examples of the
+    // COBS article on Wikipedia (which follow Cheshire & Baker's paper); the expected bytes
+    // are copied from there, not computed.
+    #[test]
+    fn cobs_reference_vectors() {
+        let run: Vec<u8> = (1..=0xFEu8).collect(); // 254 non-zero bytes
+        let mut run_255 = run.clone();
+        run_255.push(0xFF);
+        let zero_then_run = [&[0x00][..], &run].concat(); // 00 01 .. FE
+        let run_from_2: Vec<u8> = (2..=0xFFu8).collect(); // 02 .. FF, 254 bytes
+        let run_from_3: Vec<u8> = (3..=0xFFu8).collect(); // 03 .. FF, 253 bytes
+                                                          // (input, encoding without the terminator)
+        let cases: Vec<(Vec<u8>, Vec<u8>)> = vec![
+            (vec![0x00], vec![0x01, 0x01]),
+            (vec![0x00, 0x00], vec![0x01, 0x01, 0x01]),
+            (vec![0x00, 0x11, 0x00], vec![0x01, 0x02, 0x11, 0x01]),
+            (
+                vec![0x11, 0x22, 0x00, 0x33],
+                vec![0x03, 0x11, 0x22, 0x02, 0x33],
+            ),
+            (
+                vec![0x11, 0x22, 0x33, 0x44],
+                vec![0x05, 0x11, 0x22, 0x33, 0x44],
+            ),
+            (
+                vec![0x11, 0x00, 0x00, 0x00],
+                vec![0x02, 0x11, 0x01, 0x01, 0x01],
+            ),
+            (run.clone(), [&[0xFF][..], &run].concat()),
+            (zero_then_run, [&[0x01, 0xFF][..], &run].concat()),
+            (run_255, [&[0xFF][..], &run, &[0x02, 0xFF]].concat()),
+            (
+                [&run_from_2[..], &[0x00]].concat(),
+                [&[0xFF][..], &run_from_2, &[0x01, 0x01]].concat(),
+            ),
+            (
+                [&run_from_3[..], &[0x00, 0x01]].concat(),
+                [&[0xFE][..], &run_from_3, &[0x02, 0x01]].concat(),
+            ),
+        ];
+        for (decoded, encoded) in cases {
+            assert_eq!(stuff(&decoded), encoded, "encode {decoded:02x?}");
+            assert_eq!(
+                unstuff::<300>(&encoded),
+                Some(decoded.clone()),
+                "decode {encoded:02x?}"
+            );
+        }
+        // The empty input encodes as a lone code byte (an empty block).
+        assert_eq!(stuff(&[]), vec![0x01]);
+    }
+
+    // A code byte promising more bytes than arrive leaves the unstuffer inside a block;
+    // the terminator must then report a COBS error (nothing was half-accepted).
+    #[test]
+    fn truncated_block_is_cobs_error() {
+        let mut rx = Decoder::<64>::new();
+        assert_eq!(rx.push(0x05), None);
+        assert_eq!(rx.push(0x11), None);
+        assert_eq!(rx.push(0x00), Some(Err(crate::DecodeError::Cobs)));
+        assert_eq!(rx.error_count(), 1);
+    }
+
+    proptest! {
+        // Round trip of the COBS layer alone for arbitrary data up to three blocks long:
+        // what the encoder writes has no zero, is no longer than `max_encoded_len`, and
+        // unstuffs to exactly the input.
+        #[test]
+        fn cobs_round_trip(data in proptest::collection::vec(
+            prop_oneof![Just(0u8), any::<u8>()], 0..800)
+        ) {
+            let enc = stuff(&data);
+            prop_assert!(!enc.contains(&0));
+            prop_assert!(enc.len() <= cobs::max_encoded_len(data.len()));
+            prop_assert_eq!(unstuff::<800>(&enc), Some(data));
+        }
+
+        // `encode` reports a too-small output buffer instead of panicking, for every
+        // buffer size below what the input needs.
+        #[test]
+        fn cobs_encode_short_buffer(data in proptest::collection::vec(any::<u8>(), 0..300)) {
+            let needed = stuff(&data).len();
+            for len in 0..needed {
+                let mut out = vec![0u8; len];
+                prop_assert_eq!(cobs::encode(&data, &mut out), None);
+            }
+        }
+    }
+}
