@@ -1,5 +1,6 @@
-//! Puts the memory layout of the selected board into the linker search path as
-//! `memory.x` (cortex-m-rt's `link.x` includes it).
+//! Puts the memory layout of the selected board (`memory/<board>/memory.x`) into the
+//! linker search path as `memory.x` (cortex-m-rt's `link.x` includes it). There is no
+//! `memory.x` at the package root, where the linker would find it first.
 use std::{env, fs, path::PathBuf};
 
 fn main() {
@@ -8,12 +9,11 @@ fn main() {
     let stm32 = env::var_os("CARGO_FEATURE_STM32G431").is_some();
     let src = match (stm32, qemu) {
         (true, true) => panic!("features `stm32g431` and `qemu` are exclusive"),
-        (false, true) => "memory-qemu.x",
-        _ => "memory.x",
+        (false, true) => "memory/qemu/memory.x",
+        _ => "memory/stm32g431/memory.x",
     };
     fs::copy(src, out.join("memory.x")).expect("copy memory layout");
     println!("cargo:rustc-link-search={}", out.display());
-    println!("cargo:rerun-if-changed=memory.x");
-    println!("cargo:rerun-if-changed=memory-qemu.x");
+    println!("cargo:rerun-if-changed=memory");
     println!("cargo:rerun-if-changed=build.rs");
 }

@@ -15,8 +15,33 @@ pub mod report;
 pub mod timing;
 pub mod wing;
 
-use dsa_core::controller::{ControllerConfig, StallGuardConfig};
+use dsa_core::controller::{ControllerConfig, Mode, StallGuardConfig};
 use dsa_core::ConfigError;
+
+use timing::{PwmTiming, ScheduleLimits};
+use wing::Wing;
+
+/// Clock of TIM1 and TIM8 (Hz): APB2 at SYSCLK = 170 MHz, prescaler 1.
+pub const TIMER_CLOCK_HZ: u32 = 170_000_000;
+
+/// Why a wing could not be set up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SetupError {
+    /// The PWM frequency does not fit the timer.
+    Timing(timing::TimingError),
+    /// The controller configuration is invalid.
+    Config(ConfigError),
+}
+
+/// A wing as the firmware starts it: [`default_config`] at `pwm_hz`, timer at
+/// [`TIMER_CLOCK_HZ`], default schedule limits, in `mode`.
+pub fn boot_wing(pwm_hz: u32, mode: Mode) -> Result<Wing, SetupError> {
+    let timing = PwmTiming::new(TIMER_CLOCK_HZ, pwm_hz).map_err(SetupError::Timing)?;
+    let cfg = default_config(timing.pwm_hz()).map_err(SetupError::Config)?;
+    let mut w = Wing::new(cfg, timing, ScheduleLimits::default());
+    w.set_mode(mode);
+    Ok(w)
+}
 
 /// Stall guard of the firmware: 0.25 s of `|duty| ≥ 0.2` with `|ω̂| < 5 rad/s` coasts the
 /// wing (0.25 s is more than five flapping half-cycles at 22 Hz, where the speed crosses

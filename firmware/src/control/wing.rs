@@ -73,6 +73,13 @@ impl Wing {
         &self.timing
     }
 
+    /// Switches the controller mode (filter state kept; clears the latched faults, as a
+    /// mode command does).
+    pub fn set_mode(&mut self, mode: Mode) {
+        self.controller.set_mode(mode);
+        self.latch.clear();
+    }
+
     /// Latched board faults.
     pub fn latched(&self) -> FaultFlags {
         self.latch.flags()
@@ -132,8 +139,7 @@ impl Wing {
         let cfg = *self.controller.config();
         let new_cfg = match *kind {
             CommandKind::SetMode { mode } => {
-                self.controller.set_mode(core_mode(mode));
-                self.latch.clear();
+                self.set_mode(core_mode(mode));
                 return Ok(());
             }
             CommandKind::SetDsa {
