@@ -479,7 +479,7 @@ mod tests {
     }
 
     // ZOH vs the analytic G(jω): with the hold's own e^{−jωT/2}·sinc(ωT/2) factor the
-    // discrete response equals G to second order in ωT/pole; bound measured 2.3e-3 at
+    // discrete response equals G to second order in ωT/pole; max measured 6.7e-4 up to
     // fs/10 for r3 = 60, κ = 0.5, fs = 2 kHz. We assert 1 %.
     #[test]
     fn zoh_frequency_response_matches_analytic() {
@@ -491,6 +491,7 @@ mod tests {
                 2000.0,
             );
             let e = max_rel_error(&p, true, 200.0);
+            eprintln!("ZOH max relative response error to fs/10, kappa {kappa}: {e:.2e}");
             assert!(e < 1e-2, "kappa {kappa}: {e}");
         }
     }
