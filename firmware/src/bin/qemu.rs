@@ -17,7 +17,7 @@ use core::fmt::Write as _;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
-use dsa_core::controller::Mode;
+use dsa_core::controller::{Controller, Mode, TickInput};
 use dsa_firmware::control::{boot_wing, report, wing::PeriodInput};
 use dsa_firmware::stimulus::{
     StimulusHeader, StimulusRecord, OUTPUT_RECORD_LEN, STIMULUS_HEADER_LEN, STIMULUS_RECORD_LEN,
@@ -65,6 +65,10 @@ fn run() -> Result<(), &'static str> {
     }
     let hdr = StimulusHeader::from_bytes(&hdr).ok_or("bad stimulus magic")?;
     let mut wing = boot_wing(hdr.pwm_hz, Mode::Async).map_err(|_| "bad pwm_hz")?;
+    // A bare controller on the same inputs, timed alone: the dsa-core share of the tick.
+    let mut bare = Controller::new(*wing.controller().config());
+    bare.set_mode(Mode::Async);
+    let mut core_counts: u64 = 0;
 
     let mut batch = [0u8; OUT_BATCH * OUTPUT_RECORD_LEN];
     let mut in_batch = 0usize;
@@ -87,6 +91,16 @@ fn run() -> Result<(), &'static str> {
         let dt = t0.wrapping_sub(t1) & 0x00FF_FFFF;
         total_counts += u64::from(dt);
         max_counts = max_counts.max(dt);
+        let t0 = cortex_m::peripheral::SYST::get_current();
+        let b = bare.tick(&TickInput {
+            sync_samples: r.samples(),
+            supply_v: r.supply_v,
+        });
+        let t1 = cortex_m::peripheral::SYST::get_current();
+        core_counts += u64::from(t0.wrapping_sub(t1) & 0x00FF_FFFF);
+        if b.tau_d.to_bits() != o.tick.tau_d.to_bits() {
+            return Err("bare controller and control path disagree");
+        }
 
         let bytes = report::output_record(period, &o).to_bytes();
         batch[in_batch * OUTPUT_RECORD_LEN..(in_batch + 1) * OUTPUT_RECORD_LEN]
@@ -109,11 +123,13 @@ fn run() -> Result<(), &'static str> {
     // Instructions = counts · 1000 / counts_per_kinstr.
     let mean_instr = total_counts * 1000 / n / u64::from(counts_per_kinstr.max(1));
     let max_instr = u64::from(max_counts) * 1000 / u64::from(counts_per_kinstr.max(1));
+    let core_instr = core_counts * 1000 / n / u64::from(counts_per_kinstr.max(1));
     let _ = writeln!(
         out,
-        "qemu board: {} periods replayed; instructions per control tick: mean {} max {} \
-         (SysTick {} counts per 1000 instructions)",
-        hdr.n_periods, mean_instr, max_instr, counts_per_kinstr
+        "qemu board: {} periods replayed; instructions per control tick (control path): \
+         mean {} max {}; of which dsa-core Controller::tick alone: mean {} \
+         (SysTick {} counts per 1000 instructions, calibrated)",
+        hdr.n_periods, mean_instr, max_instr, core_instr, counts_per_kinstr
     );
     Ok(())
 }

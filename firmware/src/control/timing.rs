@@ -32,6 +32,8 @@ pub struct PwmTiming {
     pub arr: u16,
     /// Counter clock (Hz).
     pub counter_hz: u32,
+    /// `counter_hz` as `f32` (kept so the per-period path does no conversion).
+    counter_hz_f32: f32,
 }
 
 impl PwmTiming {
@@ -52,10 +54,12 @@ impl PwmTiming {
         while div <= 65_536 {
             if ticks_total % div == 0 {
                 let period = ticks_total / div;
+                let counter_hz = timer_clock_hz / div;
                 return Ok(Self {
                     psc: (div - 1) as u16,
                     arr: (period - 1) as u16,
-                    counter_hz: timer_clock_hz / div,
+                    counter_hz,
+                    counter_hz_f32: counter_hz as f32,
                 });
             }
             div += 1;
@@ -73,6 +77,15 @@ impl PwmTiming {
         (f64::from(self.period_ticks()) / f64::from(self.counter_hz)) as f32
     }
 
+    /// Drive ticks for a duty fraction (rounded, clamped to `0..=period_ticks`).
+    pub fn duty_ticks(&self, duty: f32) -> u32 {
+        let x = duty * (self.period_ticks() as f32) + 0.5;
+        if x.is_nan() || x < 0.0 {
+            return 0;
+        }
+        (x as u32).min(self.period_ticks())
+    }
+
     /// The PWM frequency (Hz).
     pub fn pwm_hz(&self) -> f32 {
         (f64::from(self.counter_hz) / f64::from(self.period_ticks())) as f32
@@ -81,7 +94,7 @@ impl PwmTiming {
     /// A time from the period start (s), rounded to counter ticks and clamped to the
     /// period. Non-finite or negative times give 0.
     pub fn ticks(&self, t_s: f32) -> u32 {
-        let x = t_s * self.counter_hz as f32 + 0.5;
+        let x = t_s * self.counter_hz_f32 + 0.5;
         if x.is_nan() || x < 0.0 {
             return 0;
         }
@@ -122,7 +135,7 @@ impl BridgeSetting {
                 pwm2_high: false,
             },
             BridgeCommand::Drive { direction, duty } => {
-                let en_ticks = timing.ticks(duty * timing.period_s());
+                let en_ticks = timing.duty_ticks(duty);
                 if en_ticks == 0 {
                     return Self::COAST;
                 }
@@ -185,6 +198,27 @@ impl Default for ScheduleLimits {
     }
 }
 
+/// [`ScheduleLimits`] converted to counter ticks once, off the per-period path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TickLimits {
+    diag_min_on: u32,
+    gap: u32,
+    last_allowed: u32,
+}
+
+impl TickLimits {
+    /// Converts the limits for `timing`.
+    pub fn new(limits: &ScheduleLimits, timing: &PwmTiming) -> Self {
+        Self {
+            diag_min_on: timing.ticks(limits.diag_min_on_s).max(1),
+            gap: timing.ticks(limits.min_event_gap_s).max(1),
+            last_allowed: timing
+                .period_ticks()
+                .saturating_sub(timing.ticks(limits.end_guard_s)),
+        }
+    }
+}
+
 /// The CC4 events of one period, in counter ticks from the period start, increasing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Schedule {
@@ -201,17 +235,16 @@ impl Schedule {
         setting: &BridgeSetting,
         plan: &SamplePlan,
         timing: &PwmTiming,
-        limits: &ScheduleLimits,
+        limits: &TickLimits,
     ) -> Self {
         let mut s = Self {
             ticks: [0; MAX_EVENTS],
             kinds: [EventKind::SupplyOnly; MAX_EVENTS],
             len: 0,
         };
-        let period = timing.period_ticks();
-        let last_allowed = period.saturating_sub(timing.ticks(limits.end_guard_s));
-        let gap = timing.ticks(limits.min_event_gap_s).max(1);
-        if setting.en_ticks >= timing.ticks(limits.diag_min_on_s).max(1) {
+        let last_allowed = limits.last_allowed;
+        let gap = limits.gap;
+        if setting.en_ticks >= limits.diag_min_on {
             s.push(setting.en_ticks / 2, EventKind::DiagCheck);
         }
         let count = usize::from(plan.count).min(SYNC_MAX_SAMPLES);
@@ -222,7 +255,9 @@ impl Schedule {
                 None => true,
             };
             // A sample must lie in the coast window: EN low from en_ticks on.
-            if after_prev && t >= setting.en_ticks && t <= last_allowed {
+            // Brake and full drive have no coast window: EN is high all period.
+            let in_coast = t >= setting.en_ticks && setting.en_ticks < timing.period_ticks();
+            if after_prev && in_coast && t <= last_allowed {
                 s.push(t, EventKind::Sample(i as u8));
             }
         }
@@ -328,7 +363,7 @@ mod tests {
         let t = PwmTiming::new(170_000_000, 2_000).unwrap();
         let set = BridgeSetting { en_ticks: 21_250, pwm1_high: true, pwm2_high: false };
         let plan = SamplePlan { first_offset_s: 300e-6, spacing_s: 10e-6, count: 3 };
-        let s = Schedule::build(&set, &plan, &t, &ScheduleLimits::default());
+        let s = Schedule::build(&set, &plan, &t, &TickLimits::new(&ScheduleLimits::default(), &t));
         assert_eq!(s.len(), 4);
         assert_eq!(s.get(0), Some((10_625, EventKind::DiagCheck)));
         assert_eq!(s.get(1), Some((25_500, EventKind::Sample(0))));
@@ -341,14 +376,14 @@ mod tests {
         let t = PwmTiming::new(170_000_000, 2_000).unwrap();
         let plan = SamplePlan { first_offset_s: 0.0, spacing_s: 0.0, count: 0 };
         let brake = BridgeSetting::from_command(&BridgeCommand::Brake, &t);
-        let s = Schedule::build(&brake, &plan, &t, &ScheduleLimits::default());
+        let s = Schedule::build(&brake, &plan, &t, &TickLimits::new(&ScheduleLimits::default(), &t));
         assert_eq!(s.len(), 2);
         assert_eq!(s.get(1).unwrap().1, EventKind::SupplyOnly);
         assert!(s.get(1).unwrap().0 < t.period_ticks());
         // Samples inside the drive window are never taken.
         let set = BridgeSetting { en_ticks: 30_000, pwm1_high: true, pwm2_high: false };
         let plan = SamplePlan { first_offset_s: 100e-6, spacing_s: 10e-6, count: 2 };
-        let s = Schedule::build(&set, &plan, &t, &ScheduleLimits::default());
+        let s = Schedule::build(&set, &plan, &t, &TickLimits::new(&ScheduleLimits::default(), &t));
         assert_eq!(s.sample_count(), 0);
     }
 }

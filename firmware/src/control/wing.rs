@@ -8,7 +8,7 @@ use dsa_core::mapper::{BridgeCommand, Direction};
 use dsa_telemetry::{BridgeMode, CommandKind, ControllerMode, FaultFlags};
 
 use super::guard::FaultLatch;
-use super::timing::{BridgeSetting, PwmTiming, Schedule, ScheduleLimits};
+use super::timing::{BridgeSetting, PwmTiming, Schedule, ScheduleLimits, TickLimits};
 
 /// The inputs of one period, as the board measured them.
 #[derive(Clone, Copy, Debug)]
@@ -48,7 +48,7 @@ pub enum CommandError {
 pub struct Wing {
     controller: Controller,
     timing: PwmTiming,
-    limits: ScheduleLimits,
+    limits: TickLimits,
     latch: FaultLatch,
 }
 
@@ -58,7 +58,7 @@ impl Wing {
         Self {
             controller: Controller::new(cfg),
             timing,
-            limits,
+            limits: TickLimits::new(&limits, &timing),
             latch: FaultLatch::default(),
         }
     }
