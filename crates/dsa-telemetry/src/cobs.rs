@@ -22,7 +22,8 @@
 /// assert_eq!(max_encoded_len(255), 257); // a full block, then a block of one byte
 /// ```
 pub const fn max_encoded_len(n: usize) -> usize {
-    n + 1 + n.saturating_sub(1) / 254
+    n.saturating_add(1)
+        .saturating_add(n.saturating_sub(1) / 254)
 }
 
 /// COBS-encodes `src` into `dst`, without the `0x00` terminator.

@@ -4,7 +4,7 @@ use crate::cobs;
 use crate::error::{DecodeError, EncodeError, Field};
 use crate::message::{Command, CommandKind, Frame, FrameType, Message, Sample, Status};
 use crate::types::{BridgeMode, ControllerMode, FaultFlags, Wing, WingMask};
-use crate::{CRC_LEN, HEADER_LEN, MAX_FRAME_LEN, MAX_PAYLOAD_LEN, VERSION};
+use crate::{CRC_LEN, HEADER_LEN, MAX_PAYLOAD_LEN, VERSION};
 
 /// CRC-16/IBM-3740 (CRC-16/CCITT-FALSE): poly 0x1021, init 0xFFFF, not reflected, xorout 0.
 /// The STM32G4 CRC peripheral computes the same with POLYSIZE = 16, POLY = 0x1021.
@@ -198,11 +198,12 @@ pub fn encode_payload(frame: &Frame, out: &mut [u8]) -> Result<usize, EncodeErro
 }
 
 /// Encodes `frame` for the wire into `out`: COBS-stuffed payload followed by the `0x00`
-/// terminator. Returns the number of bytes written (at most [`MAX_FRAME_LEN`]).
+/// terminator. Returns the number of bytes written, at most
+/// [`MAX_FRAME_LEN`](crate::MAX_FRAME_LEN).
 ///
 /// Errors: [`EncodeError::Invalid`] for a command with an out-of-range value,
 /// [`EncodeError::BufferTooSmall`] if `out` cannot hold the frame (an `out` of
-/// [`MAX_FRAME_LEN`] bytes always can).
+/// [`MAX_FRAME_LEN`](crate::MAX_FRAME_LEN) bytes always can).
 ///
 /// ```
 /// use dsa_telemetry::{encode_into, Frame, Status, MAX_FRAME_LEN};
@@ -217,7 +218,6 @@ pub fn encode_into(frame: &Frame, out: &mut [u8]) -> Result<usize, EncodeError> 
     let mut payload = [0u8; MAX_PAYLOAD_LEN];
     let len = encode_payload(frame, &mut payload)?;
     let needed = cobs::max_encoded_len(len) + 1;
-    debug_assert!(needed <= MAX_FRAME_LEN);
     let too_small = EncodeError::BufferTooSmall { needed };
     let src = payload.get(..len).ok_or(too_small)?;
     let stuffed = cobs::encode(src, out).ok_or(too_small)?;
