@@ -100,6 +100,27 @@ impl Biquad {
         y
     }
 
+    /// Processes one sample and returns the output one step ahead, `b0·x + s1` after the
+    /// update: the value the filter would output next if the input stayed at `x`.
+    ///
+    /// For a zero-order-hold design (`b0 = 0`) this is exactly the continuous system's
+    /// output at the **end** of the hold interval of `x`: when `x` describes the period
+    /// that just ended, the result is the output at the start of the next period, with
+    /// no extra sample of delay.
+    ///
+    /// ```
+    /// use dsa_core::biquad::{Biquad, Df2tState};
+    /// // One-sample delay H(z) = z⁻¹: the look-ahead output is the current input.
+    /// let d = Biquad { b0: 0.0, b1: 1.0, b2: 0.0, a1: 0.0, a2: 0.0 };
+    /// let mut s = Df2tState::ZERO;
+    /// assert_eq!(d.process_ahead(&mut s, 3.0), 3.0);
+    /// ```
+    #[inline]
+    pub fn process_ahead(&self, state: &mut Df2tState, x: f32) -> f32 {
+        self.process(state, x);
+        self.b0 * x + state.s1
+    }
+
     /// DC gain `H(1) = (b0 + b1 + b2) / (1 + a1 + a2)`, in `f64`.
     ///
     /// ```

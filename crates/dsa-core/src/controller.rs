@@ -358,7 +358,8 @@ pub struct TickOutput {
     pub command: BridgeCommand,
     /// Signed duty of `command`.
     pub duty: f32,
-    /// dSA activation τ_D after this tick.
+    /// dSA activation τ_D at the start of the period `command` drives (the ZOH filter's
+    /// value at the end of the period the estimate describes).
     pub tau_d: f32,
     /// Actuation command `u = μ·τ_D`.
     pub u: f32,
@@ -515,8 +516,10 @@ impl Controller {
             self.stale_periods = self.stale_periods.saturating_add(1);
         }
 
-        // 2. dSA filter, always running on the (held) estimate.
-        let mut tau_d = self.coeffs.process(&mut self.filter, self.omega_hold);
+        // 2. dSA filter, always running on the (held) estimate. The estimate describes
+        //    the period that just ended, so the ZOH filter's output at the end of that
+        //    period — the start of the one the command drives — is the look-ahead value.
+        let mut tau_d = self.coeffs.process_ahead(&mut self.filter, self.omega_hold);
         if !(tau_d.is_finite() && self.filter.is_finite()) {
             self.filter = Df2tState::ZERO;
             tau_d = 0.0;

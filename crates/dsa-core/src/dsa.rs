@@ -545,6 +545,29 @@ mod tests {
         }
     }
 
+    // The look-ahead output used by the controller is the continuous step response at the
+    // end of each hold interval, t = (n+1)T (same f32 tolerance as above).
+    #[test]
+    fn zoh_look_ahead_is_response_at_end_of_hold() {
+        let p = params(
+            0.5,
+            Numerator::PeakNormalized,
+            Discretization::ZeroOrderHold,
+            2000.0,
+        );
+        let q = p.design();
+        let mut s = crate::biquad::Df2tState::ZERO;
+        let t = f64::from(p.sample_period_s());
+        for n in 0..400 {
+            let y = f64::from(q.process_ahead(&mut s, 1.0));
+            let expect = p.step_response((n + 1) as f64 * t);
+            assert!(
+                (y - expect).abs() < 1e-3 * expect.abs().max(1e-3),
+                "n {n}: {y} vs {expect}"
+            );
+        }
+    }
+
     // The impulse response (a 1 rad stretch delivered within one sample, velocity 1/T)
     // follows the closed form to O(T·r3), and the peak-normalised form peaks at −1 at
     // t0 = ln(1/κ)/(r3(1−κ)) (PHYSICS-NOTES §2).

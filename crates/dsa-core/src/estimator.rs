@@ -18,11 +18,16 @@
 //!
 //! Both convert volts to rad/s through a [`Calibration`].
 //!
-//! Effective delay: the estimate of a period represents the speed around the middle of
-//! that period's coast window, `(1 + |d|)·T/2` after the period start, and is used for
-//! the whole next period: about `(1 − |d|/2)·T + T/2 ≈ 0.85 ms` at `|d| = 0.3` and 2 kHz
-//! for the synchronised method; the free-running one is similar but with fewer, unaligned
-//! samples.
+//! Effective delay: the estimate of period `k` is the speed at about the middle of its
+//! coast window, `(1 + |d|)·T/2` after the period start. The controller feeds it to the
+//! ZOH dSA filter as the velocity of period `k` and uses the filter's value at the end of
+//! period `k` for the command of period `k+1` (see
+//! [`Biquad::process_ahead`](crate::biquad::Biquad::process_ahead)). Relative to the
+//! continuous model the sample is `|d|·T/2` *late* for the period it stands for, and the
+//! torque of period `k+1` is held for the period: the drive current flows during its first
+//! `|d|·T`, centred `|d|·T/2` after the period start. On the real (switching) bridge the
+//! two offsets cancel to first order; a period-averaged plant that spreads the torque over
+//! the whole period sees a net lag of `(1 − |d|)·T/2` (0.15–0.25 ms at 2 kHz).
 
 use crate::error::{check, ConfigError, Requirement};
 
