@@ -6,10 +6,12 @@
 //! - [`wing`]: one wing's period: `Controller::tick`, fault logic, next compare values;
 //!   applying telemetry commands all-or-nothing.
 //! - [`guard`]: latched board faults (DIAG, watchdog reset).
+//! - [`commands`]: telemetry commands applied all-or-nothing to the wings they name.
 //! - [`adc`]: ADC counts → volts through the resistor dividers.
 //! - [`report`]: packing a period into a telemetry `Sample` and a QEMU output record.
 
 pub mod adc;
+pub mod commands;
 pub mod guard;
 pub mod report;
 pub mod timing;

@@ -132,16 +132,12 @@ impl Wing {
         }
     }
 
-    /// Applies a decoded, range-checked telemetry command, or nothing at all: the new
-    /// configuration is built and validated first and swapped in only if valid. A mode
-    /// command also clears the latched board faults (and the controller's stall latch).
-    pub fn apply(&mut self, kind: &CommandKind) -> Result<(), CommandError> {
+    /// Prepares a decoded telemetry command without applying anything: the new
+    /// configuration is built and validated here. Apply the result with [`Wing::commit`].
+    pub fn prepare(&self, kind: &CommandKind) -> Result<Change, CommandError> {
         let cfg = *self.controller.config();
         let new_cfg = match *kind {
-            CommandKind::SetMode { mode } => {
-                self.set_mode(core_mode(mode));
-                return Ok(());
-            }
+            CommandKind::SetMode { mode } => return Ok(Change::Mode(core_mode(mode))),
             CommandKind::SetDsa {
                 mu,
                 r3_per_s,
@@ -175,9 +171,27 @@ impl Wing {
             }
         }
         .map_err(CommandError::Config)?;
-        self.controller.set_config(new_cfg);
-        Ok(())
+        Ok(Change::Config(new_cfg))
     }
+
+    /// Applies a prepared change. A mode change keeps filter state and clears the latched
+    /// board faults and the controller's stall latch; a new configuration keeps filter
+    /// state and mode.
+    pub fn commit(&mut self, change: Change) {
+        match change {
+            Change::Mode(m) => self.set_mode(m),
+            Change::Config(c) => self.controller.set_config(c),
+        }
+    }
+}
+
+/// A validated change, ready to commit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Change {
+    /// Switch mode.
+    Mode(Mode),
+    /// Swap in a validated configuration.
+    Config(ControllerConfig),
 }
 
 /// The telemetry bit of a controller fault.

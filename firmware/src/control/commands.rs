@@ -1,0 +1,162 @@
+//! Telemetry commands: every addressed wing's change is prepared and validated first, and
+//! only when all of them are valid are they committed — a command is applied whole or not
+//! at all. Rejections are counted and reported in `Status` frames.
+
+use dsa_telemetry::{Command, DecodeError, Frame, Message, Status, Wing as WingId};
+
+use super::wing::{Change, Wing};
+
+/// Acceptance bookkeeping of the command channel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CommandLog {
+    /// Commands applied.
+    pub accepted: u32,
+    /// Frames rejected (bad CRC, unknown type, bad value, invalid configuration, ...).
+    pub rejected: u32,
+    /// Sequence number of the last applied command.
+    pub last_accepted_seq: u16,
+    /// Why the last rejection happened.
+    pub last_reject: Option<DecodeError>,
+}
+
+impl CommandLog {
+    /// The `Status` message for the host.
+    pub fn status(&self) -> Status {
+        Status {
+            accepted: self.accepted,
+            rejected: self.rejected,
+            last_accepted_seq: self.last_accepted_seq,
+            last_reject: self.last_reject,
+        }
+    }
+
+    /// Counts a frame the decoder refused.
+    pub fn reject(&mut self, e: DecodeError) {
+        self.rejected = self.rejected.saturating_add(1);
+        self.last_reject = Some(e);
+    }
+}
+
+/// Outcome of one decoded frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// A command was applied.
+    Applied,
+    /// Refused (counted in the log); nothing changed.
+    Rejected,
+    /// Not a command (a host never sends samples or status); ignored and counted.
+    Ignored,
+}
+
+/// Validates `cmd` against every wing it names and commits only if all are valid.
+/// `wings[0]` is the left wing, `wings[1]` the right one.
+pub fn apply(wings: &mut [Wing; 2], log: &mut CommandLog, frame: &Frame) -> Outcome {
+    let cmd: Command = match frame.message {
+        Message::Command(c) => c,
+        Message::Sample(_) | Message::Status(_) => {
+            log.rejected = log.rejected.saturating_add(1);
+            return Outcome::Ignored;
+        }
+    };
+    if let Err(field) = cmd.validate() {
+        log.reject(DecodeError::OutOfRange { field });
+        return Outcome::Rejected;
+    }
+    let ids = [WingId::Left, WingId::Right];
+    let mut changes: [Option<Change>; 2] = [None, None];
+    for (i, id) in ids.iter().enumerate() {
+        if cmd.wings.contains(*id) {
+            match wings[i].prepare(&cmd.kind) {
+                Ok(c) => changes[i] = Some(c),
+                Err(_) => {
+                    // The values passed the wire's ranges but not the controller's
+                    // validation (e.g. an off window too short for the sample burst).
+                    log.rejected = log.rejected.saturating_add(1);
+                    log.last_reject = None;
+                    return Outcome::Rejected;
+                }
+            }
+        }
+    }
+    for (w, c) in wings.iter_mut().zip(changes) {
+        if let Some(c) = c {
+            w.commit(c);
+        }
+    }
+    log.accepted = log.accepted.saturating_add(1);
+    log.last_accepted_seq = frame.seq;
+    Outcome::Applied
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::boot_wing;
+    use dsa_core::controller::Mode;
+    use dsa_telemetry::{CommandKind, ControllerMode, WingMask};
+
+    fn wings() -> [Wing; 2] {
+        [
+            boot_wing(2000, Mode::Async).unwrap(),
+            boot_wing(2000, Mode::Async).unwrap(),
+        ]
+    }
+
+    #[test]
+    fn valid_command_reaches_both_wings() {
+        let mut w = wings();
+        let mut log = CommandLog::default();
+        let f = Frame::new(
+            9,
+            Command {
+                wings: WingMask::BOTH,
+                kind: CommandKind::SetDsa { mu: 100.0, r3_per_s: 50.0, kappa: 0.4 },
+            },
+        );
+        assert_eq!(apply(&mut w, &mut log, &f), Outcome::Applied);
+        for x in &w {
+            assert_eq!(x.controller().config().dsa().mu(), 100.0);
+            assert_eq!(x.controller().config().dsa().kappa(), 0.4);
+        }
+        assert_eq!((log.accepted, log.last_accepted_seq), (1, 9));
+        let f = Frame::new(
+            10,
+            Command {
+                wings: WingMask::LEFT,
+                kind: CommandKind::SetMode { mode: ControllerMode::Off },
+            },
+        );
+        assert_eq!(apply(&mut w, &mut log, &f), Outcome::Applied);
+        assert_eq!(w[0].controller().mode(), Mode::Off);
+        assert_eq!(w[1].controller().mode(), Mode::Async);
+    }
+
+    #[test]
+    fn invalid_command_changes_nothing() {
+        let mut w = wings();
+        let before = *w[0].controller().config();
+        let mut log = CommandLog::default();
+        // Out of the wire's range.
+        let f = Frame::new(
+            1,
+            Command {
+                wings: WingMask::BOTH,
+                kind: CommandKind::SetDsa { mu: 100.0, r3_per_s: 50.0, kappa: 1.5 },
+            },
+        );
+        assert_eq!(apply(&mut w, &mut log, &f), Outcome::Rejected);
+        // In the wire's range, but a duty limit of 0.99 leaves no off window for the
+        // synchronised sample burst at 2 kHz: the controller's validation refuses it.
+        let f = Frame::new(
+            2,
+            Command {
+                wings: WingMask::BOTH,
+                kind: CommandKind::SetDutyLimit { duty_max: 0.99 },
+            },
+        );
+        assert_eq!(apply(&mut w, &mut log, &f), Outcome::Rejected);
+        assert_eq!(*w[0].controller().config(), before);
+        assert_eq!(*w[1].controller().config(), before);
+        assert_eq!((log.accepted, log.rejected), (0, 2));
+    }
+}
