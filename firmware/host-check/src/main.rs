@@ -164,6 +164,15 @@ fn compare(args: &[String]) -> Result<(), String> {
     }
     let mut wing = boot_wing(hdr.pwm_hz, Mode::Async).map_err(|e| format!("{e:?}"))?;
     let cfg = default_config(wing.timing().pwm_hz()).map_err(|e| format!("{e:?}"))?;
+    let c = wing.controller().coefficients();
+    println!(
+        "host-check: dSA biquad b0 {:08x} b1 {:08x} b2 {:08x} a1 {:08x} a2 {:08x}",
+        c.b0.to_bits(),
+        c.b1.to_bits(),
+        c.b2.to_bits(),
+        c.a1.to_bits(),
+        c.a2.to_bits()
+    );
     let mut bare = Controller::new(cfg);
     bare.set_mode(Mode::Async);
 

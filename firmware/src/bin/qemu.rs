@@ -66,6 +66,16 @@ fn run() -> Result<(), &'static str> {
     let hdr = StimulusHeader::from_bytes(&hdr).ok_or("bad stimulus magic")?;
     let mut wing = boot_wing(hdr.pwm_hz, Mode::Async).map_err(|_| "bad pwm_hz")?;
     // A bare controller on the same inputs, timed alone: the dsa-core share of the tick.
+    let c = wing.controller().coefficients();
+    let _ = writeln!(
+        out,
+        "qemu board: dSA biquad b0 {:08x} b1 {:08x} b2 {:08x} a1 {:08x} a2 {:08x}",
+        c.b0.to_bits(),
+        c.b1.to_bits(),
+        c.b2.to_bits(),
+        c.a1.to_bits(),
+        c.a2.to_bits()
+    );
     let mut bare = Controller::new(*wing.controller().config());
     bare.set_mode(Mode::Async);
     let mut core_counts: u64 = 0;
