@@ -28,8 +28,10 @@ pub fn setup_common(common: &AdcCommon) {
 /// Powers up, calibrates and enables one converter, then arms its injected sequence
 /// `channels` (1 to 4 channel numbers) on external trigger `jextsel`, rising edge.
 pub fn setup(adc: &Adc, channels: &[u8], jextsel: u32) {
+    // CR resets with DEEPPWD set: leave deep power-down, then start the regulator
+    // (both writes keep DEEPPWD clear).
     adc.cr().write(|w| w.deeppwd().clear_bit());
-    adc.cr().write(|w| w.advregen().set_bit());
+    adc.cr().write(|w| w.deeppwd().clear_bit().advregen().set_bit());
     cortex_m::asm::delay(REGULATOR_STARTUP_CYCLES);
     // Single-ended calibration.
     adc.cr().modify(|_, w| w.adcaldif().clear_bit());
