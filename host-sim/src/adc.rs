@@ -1,0 +1,216 @@
+//! ADC front end: divider, range, resolution, Gaussian noise, sample instants.
+//!
+//! # Model
+//!
+//! Each motor terminal has a resistive divider to the ADC pin whose bottom returns to a
+//! reference `V_r` (`adc.divider_reference_v`; a small positive bias keeps the diode-clamped
+//! terminal at `−V_f` inside the converter's range, so the differential OUT1 − OUT2 stays
+//! exact). With ratio `g = R2/(R1+R2)`:
+//!
+//! ```text
+//! v_pin   = V_r + g (v_terminal − V_r) + n,      n ~ N(0, σ²)   (σ = adc.noise_rms_mv)
+//! code    = clamp(floor(v_pin / LSB), 0, 2^bits − 1),            LSB = V_ref / 2^bits
+//! v_read  = V_r + ((code + ½) LSB − V_r) / g                      (what the MCU computes)
+//! ```
+//!
+//! so the firmware-visible terminal voltage is quantised to `LSB/g` (≈ 4.5 mV at the
+//! terminal for 12 bits, 3.3 V, g = 0.18) and saturates outside
+//! `[V_r − V_r/g, V_r + (V_ref − V_r)/g]`.
+//!
+//! # Sample instants
+//!
+//! - **Free-running** (the paper's DAQ): a clock at `adc.free_running_hz` (10 kHz) with a
+//!   phase `adc.free_running_phase_us` relative to the PWM, not synchronised to it;
+//!   [`FreeRunningClock`] lists the instants inside each PWM period.
+//! - **Triggered**: at the instants the controller's `SamplePlan` asks for (the PWM timer's
+//!   compare events on an STM32G4); see [`crate::sim`].
+//!
+//! Noise comes from a ChaCha8 generator seeded by the scenario's `sim.seed`, so a run is
+//! reproducible bit for bit.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+/// ADC parameters (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdcParams {
+    /// Resolution (bits).
+    pub bits: u32,
+    /// Converter full scale `V_ref` (V).
+    pub vref_v: f64,
+    /// Divider ratio `g = R2/(R1+R2)`.
+    pub divider_ratio: f64,
+    /// Divider reference `V_r` (V).
+    pub divider_reference_v: f64,
+    /// Input-referred (at the pin) RMS noise `σ` (V).
+    pub noise_rms_v: f64,
+    /// Free-running sample rate (Hz).
+    pub free_running_hz: f64,
+    /// Free-running clock phase: time of the first sample after t = 0 (s).
+    pub free_running_phase_s: f64,
+}
+
+/// A converter instance with its noise generator.
+#[derive(Clone, Debug)]
+pub struct Adc {
+    p: AdcParams,
+    lsb: f64,
+    max_code: f64,
+    noise: Option<Normal<f64>>,
+    rng: ChaCha8Rng,
+}
+
+impl Adc {
+    /// A converter with noise seeded by `seed`.
+    #[must_use]
+    pub fn new(p: AdcParams, seed: u64) -> Adc {
+        let full = f64::from(2u32.pow(p.bits.min(24)));
+        Adc {
+            p,
+            lsb: p.vref_v / full,
+            max_code: full - 1.0,
+            noise: if p.noise_rms_v > 0.0 {
+                Normal::new(0.0, p.noise_rms_v).ok()
+            } else {
+                None
+            },
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// Parameters.
+    #[must_use]
+    pub fn params(&self) -> &AdcParams {
+        &self.p
+    }
+
+    /// Converts one terminal voltage to the code the converter returns.
+    pub fn convert(&mut self, v_terminal: f64) -> u32 {
+        let g = self.p.divider_ratio;
+        let vr = self.p.divider_reference_v;
+        let mut pin = vr + g * (v_terminal - vr);
+        if let Some(n) = &self.noise {
+            pin += n.sample(&mut self.rng);
+        }
+        (pin / self.lsb).floor().clamp(0.0, self.max_code) as u32
+    }
+
+    /// Terminal voltage the MCU reconstructs from a code (undoing the divider).
+    #[must_use]
+    pub fn to_volts(&self, code: u32) -> f64 {
+        let vr = self.p.divider_reference_v;
+        vr + ((f64::from(code) + 0.5) * self.lsb - vr) / self.p.divider_ratio
+    }
+
+    /// Samples a terminal: conversion and reconstruction (V).
+    pub fn read(&mut self, v_terminal: f64) -> f64 {
+        let c = self.convert(v_terminal);
+        self.to_volts(c)
+    }
+
+    /// Terminal-referred resolution (V per code).
+    #[must_use]
+    pub fn terminal_lsb_v(&self) -> f64 {
+        self.lsb / self.p.divider_ratio
+    }
+}
+
+/// The free-running converter's clock: sample `n` is at `phase + n / rate`.
+#[derive(Clone, Copy, Debug)]
+pub struct FreeRunningClock {
+    rate_hz: f64,
+    phase_s: f64,
+    next: u64,
+}
+
+impl FreeRunningClock {
+    /// A clock from the ADC parameters.
+    #[must_use]
+    pub fn new(p: &AdcParams) -> FreeRunningClock {
+        FreeRunningClock {
+            rate_hz: p.free_running_hz,
+            phase_s: p.free_running_phase_s,
+            next: 0,
+        }
+    }
+
+    /// Pushes the offsets (from `t0`) of the samples in `[t0, t0 + len)` into `out`, in
+    /// order, and advances the clock past them.
+    pub fn take_in(&mut self, t0: f64, len: f64, out: &mut Vec<f64>) {
+        loop {
+            let t = self.phase_s + self.next as f64 / self.rate_hz;
+            if t >= t0 + len {
+                break;
+            }
+            if t >= t0 {
+                out.push(t - t0);
+            }
+            self.next += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> AdcParams {
+        AdcParams {
+            bits: 12,
+            vref_v: 3.3,
+            divider_ratio: 0.18,
+            divider_reference_v: 0.3,
+            noise_rms_v: 0.0,
+            free_running_hz: 10_000.0,
+            free_running_phase_s: 23e-6,
+        }
+    }
+
+    // Without noise the reconstruction error is at most half a terminal-referred LSB inside
+    // the range, and the converter saturates outside it.
+    #[test]
+    fn quantisation_error_is_half_lsb() {
+        let mut adc = Adc::new(params(), 1);
+        let lsb = adc.terminal_lsb_v();
+        for k in 0..2000 {
+            let v = -0.9 + k as f64 * 0.0083;
+            let r = adc.read(v);
+            assert!((r - v).abs() <= 0.5 * lsb + 1e-12, "{v}: {r}");
+        }
+        assert!(adc.read(40.0) < 18.0);
+        assert!(adc.read(-10.0) > -2.0);
+    }
+
+    // Noise: the same seed gives the same codes; the spread matches σ/g at the terminal.
+    #[test]
+    fn noise_is_seeded_and_scaled() {
+        let p = AdcParams {
+            noise_rms_v: 2e-3,
+            ..params()
+        };
+        let mut a = Adc::new(p, 7);
+        let mut b = Adc::new(p, 7);
+        let xs: Vec<f64> = (0..20_000).map(|_| a.read(5.0)).collect();
+        let ys: Vec<f64> = (0..20_000).map(|_| b.read(5.0)).collect();
+        assert_eq!(xs, ys);
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
+        let expect = (2e-3f64 / 0.18).powi(2) + a.terminal_lsb_v().powi(2) / 12.0;
+        assert!((var / expect - 1.0).abs() < 0.05, "{var} vs {expect}");
+    }
+
+    // 10 kHz against a 2 kHz PWM: five samples per period at the phase offset.
+    #[test]
+    fn free_running_clock_instants() {
+        let mut c = FreeRunningClock::new(&params());
+        let mut v = Vec::new();
+        c.take_in(0.0, 500e-6, &mut v);
+        assert_eq!(v.len(), 5);
+        assert!((v[0] - 23e-6).abs() < 1e-15 && (v[4] - 423e-6).abs() < 1e-12);
+        v.clear();
+        c.take_in(500e-6, 500e-6, &mut v);
+        assert_eq!(v.len(), 5);
+        assert!((v[0] - 23e-6).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,419 @@
+//! `dsa-sim`: run, sweep, analyse and calibrate the self-excited flapping wing.
+//!
+//! ```text
+//! dsa-sim run [SCENARIO.toml] [--set key=value]... [--fidelity switching|averaged]
+//!             [--duration-s T] [--seed N] [--out run.mcap] [--json]
+//! dsa-sim sweep [SCENARIO.toml] --mu START:STOP:N --r3 START:STOP:N [--fidelity averaged]
+//!             --out grid.csv
+//! dsa-sim stability [SCENARIO.toml] [--set key=value]... [--json]
+//! dsa-sim calibrate [SCENARIO.toml] [--points N] [--out table.toml] [--json]
+//! dsa-sim keys
+//! ```
+//!
+//! Errors (unknown key, value out of range, unreadable file) print one line naming the
+//! key, the value and the allowed range, exit with status 2, and leave no output file.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use dsa_sim::calibrate::{calibrate, CalibrationOptions};
+use dsa_sim::params::{DefaultValue, KEYS};
+use dsa_sim::sim::{simulate_with, RunOptions, Summary};
+use dsa_sim::sweep::{sweep, Range, SweepPoint, SweepSpec};
+use dsa_sim::{stability, write_mcap, Scenario, SimError};
+
+#[derive(Parser)]
+#[command(
+    name = "dsa-sim",
+    version,
+    about = "Closed-loop simulator of the self-excited (dSA) flapping wing"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Args, Clone)]
+struct ScenarioArgs {
+    /// Scenario TOML (keys `section.name_unit`; every key optional over the default robot).
+    scenario: Option<PathBuf>,
+    /// Override a key, e.g. `--set dsa.mu=100` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Plant fidelity (same as `--set sim.fidelity=...`).
+    #[arg(long, value_parser = ["averaged", "switching"])]
+    fidelity: Option<String>,
+    /// Simulated time in seconds (same as `--set sim.duration_s=...`).
+    #[arg(long = "duration-s")]
+    duration_s: Option<f64>,
+    /// Seed of the ADC noise (same as `--set sim.seed=...`).
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run one scenario; print a summary (or JSON) and optionally write an MCAP log.
+    Run {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Write the run as MCAP (Foxglove) to this path.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object instead of the human summary.
+        #[arg(long)]
+        json: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Run a (μ, r3) grid in parallel and write a CSV with the linear threshold.
+    Sweep {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// μ range START:STOP:N.
+        #[arg(long)]
+        mu: String,
+        /// r3 range START:STOP:N (1/s).
+        #[arg(long)]
+        r3: String,
+        /// CSV output path.
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Eigenvalues of the linearised loop and the Hopf thresholds in μ and r3.
+    Stability {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit a monotone back-EMF → speed table from a simulated calibration run.
+    Calibrate {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Table points (2–16).
+        #[arg(long, default_value_t = 9)]
+        points: usize,
+        /// Write the `[calibration]` TOML snippet here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List every scenario key with its default and allowed values.
+    Keys,
+}
+
+fn load(a: &ScenarioArgs) -> Result<Scenario, SimError> {
+    let mut s = match &a.scenario {
+        Some(p) => Scenario::from_toml_file(p)?,
+        None => Scenario::defaults(),
+    };
+    for kv in &a.set {
+        let Some((k, v)) = kv.split_once('=') else {
+            return Err(SimError::invalid("--set", kv, "must be KEY=VALUE"));
+        };
+        s.set(k.trim(), v)?;
+    }
+    if let Some(f) = &a.fidelity {
+        s.set("sim.fidelity", f)?;
+    }
+    if let Some(d) = a.duration_s {
+        s.set_f64("sim.duration_s", d)?;
+        // Keep the analysis window inside a shortened run.
+        let w = s.get_f64("sim.analysis_window_s");
+        if w > d {
+            s.set_f64("sim.analysis_window_s", d * 0.5)?;
+        }
+    }
+    if let Some(seed) = a.seed {
+        s.set_f64("sim.seed", seed as f64)?;
+    }
+    s.check_consistency()?;
+    Ok(s)
+}
+
+fn bar(len: u64, quiet: bool, what: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template(&format!(
+            "{what} [{{bar:40}}] {{pos}}/{{len}} {{elapsed_precise}} eta {{eta}}"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b.enable_steady_tick(Duration::from_millis(200));
+    b
+}
+
+fn print_summary(sm: &Summary, wall: f64) {
+    let f = sm
+        .frequency_hz
+        .map_or_else(|| "—".to_string(), |f| format!("{f:.2} Hz"));
+    println!(
+        "scenario      {} ({} fidelity, {} mode, {} estimator)",
+        sm.name,
+        sm.fidelity.name(),
+        sm.mode,
+        sm.estimator
+    );
+    println!(
+        "operating pt  μ = {}, r3 = {} 1/s, κ = {}",
+        sm.params["dsa.mu"], sm.params["dsa.r3_per_s"], sm.params["dsa.kappa"]
+    );
+    println!("frequency     {f}");
+    println!("amplitude     {:.1}° (zero to peak)", sm.amplitude_deg);
+    println!(
+        "steady        {} (oscillating: {}, {} cycles, growth {:+.3} 1/s)",
+        if sm.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
+        sm.oscillating,
+        sm.steady.cycles,
+        sm.steady.growth_per_s
+    );
+    let p = &sm.power;
+    println!(
+        "power         electrical {:.3} W = copper {:.3} + diode {:.4} + aero {:.3} + friction {:.3} + stop {:.4} + stored {:+.4} (residual {:.2e})",
+        p.electrical_w, p.copper_w, p.diode_w, p.aero_w, p.friction_w, p.stop_w, p.stored_w, p.balance_residual
+    );
+    println!("              mechanical (shaft) {:.3} W", p.mechanical_w);
+    println!(
+        "estimate      RMS error {:.2} rad/s at the tick, {:.2} rad/s at the samples (RMS speed {:.1} rad/s, {:.0} % fresh)",
+        sm.estimate.rms_error_rad_s,
+        sm.estimate.rms_error_at_samples_rad_s,
+        sm.estimate.rms_speed_rad_s,
+        100.0 * sm.estimate.valid_fraction
+    );
+    println!(
+        "drive         {:.0} % of periods at the duty limit, {} fault ticks",
+        100.0 * sm.duty_saturated_fraction,
+        sm.fault_ticks
+    );
+    println!(
+        "simulated     {:.3} s in {:.3} s wall ({:.0}× real time)",
+        sm.duration_s,
+        wall,
+        sm.duration_s / wall.max(1e-9)
+    );
+}
+
+fn run(cli: Cli) -> Result<(), SimError> {
+    match cli.cmd {
+        Cmd::Run {
+            s,
+            out,
+            json,
+            quiet,
+        } => {
+            let sc = load(&s)?;
+            let pb = bar(1000, quiet || json, "simulating");
+            let cb = |f: f64| pb.set_position((f * 1000.0) as u64);
+            let runres = simulate_with(
+                &sc,
+                &RunOptions {
+                    record: out.is_some(),
+                    progress: Some(&cb),
+                },
+            );
+            pb.finish_and_clear();
+            let r = runres?;
+            if let Some(path) = &out {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir).map_err(|e| SimError::Io {
+                        path: dir.display().to_string(),
+                        source: e,
+                    })?;
+                }
+                write_mcap(&r, path)?;
+            }
+            if json {
+                let text = serde_json::to_string_pretty(&r.summary)
+                    .map_err(|e| SimError::Request(e.to_string()))?;
+                println!("{text}");
+            } else {
+                print_summary(&r.summary, r.wall_time_s);
+                if let Some(path) = &out {
+                    println!("log           {}", path.display());
+                }
+            }
+        }
+        Cmd::Sweep {
+            s,
+            mu,
+            r3,
+            out,
+            quiet,
+        } => {
+            let base = load(&s)?;
+            let spec = SweepSpec {
+                base,
+                mu: Range::parse("--mu", &mu)?,
+                r3: Range::parse("--r3", &r3)?,
+            };
+            let n = spec.mu.n * spec.r3.n;
+            let pb = bar(n as u64, quiet, "sweeping");
+            let cb = |k: usize| pb.set_position(k as u64);
+            let t0 = std::time::Instant::now();
+            let pts = sweep(&spec, Some(&cb));
+            pb.finish_and_clear();
+            let pts = pts?;
+            let mut text = String::new();
+            text.push_str(SweepPoint::CSV_HEADER);
+            text.push('\n');
+            for p in &pts {
+                text.push_str(&p.csv_row());
+                text.push('\n');
+            }
+            let tmp = out.with_extension("csv.partial");
+            std::fs::write(&tmp, text)
+                .and_then(|()| std::fs::rename(&tmp, &out))
+                .map_err(|e| SimError::Io {
+                    path: out.display().to_string(),
+                    source: e,
+                })?;
+            let dt = t0.elapsed().as_secs_f64();
+            eprintln!(
+                "{} points in {:.1} s ({:.1} points/s) → {}",
+                pts.len(),
+                dt,
+                pts.len() as f64 / dt,
+                out.display()
+            );
+        }
+        Cmd::Stability { s, json } => {
+            let sc = load(&s)?;
+            let r = stability(&sc)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&r)
+                        .map_err(|e| SimError::Request(e.to_string()))?
+                );
+            } else {
+                let m = &r.model;
+                println!(
+                    "linear model  I = {:.4e} kg·m², b = {:.3e} N·m·s/rad, k = {:.4e} N·m/rad, torque/μ = {:.4e} N·m",
+                    m.inertia, m.damping, m.stiffness, m.torque_per_mu
+                );
+                println!(
+                    "              μ = {}, r3 = {} 1/s, κ = {}",
+                    m.mu, m.r3, m.kappa
+                );
+                println!("eigenvalues   (1/s, rad/s)");
+                for e in &r.eigenvalues {
+                    println!(
+                        "              {:+12.4} {:+12.4}i   ({:.2} Hz)",
+                        e.re,
+                        e.im,
+                        e.im.abs() / std::f64::consts::TAU
+                    );
+                }
+                println!(
+                    "rest state    {}",
+                    if r.unstable {
+                        "UNSTABLE: the oscillation self-starts"
+                    } else {
+                        "stable"
+                    }
+                );
+                match (r.mu_threshold, r.threshold_frequency_hz) {
+                    (Some(mu), Some(f)) => {
+                        println!("μ threshold   {mu:.3} at r3 = {} (born at {f:.2} Hz)", m.r3)
+                    }
+                    _ => println!("μ threshold   none: unstable for every μ > 0 at this r3"),
+                }
+                println!(
+                    "r3 thresholds {:?} (1/s, at μ = {})",
+                    r.r3_thresholds
+                        .iter()
+                        .map(|x| (x * 1000.0).round() / 1000.0)
+                        .collect::<Vec<_>>(),
+                    m.mu
+                );
+                println!(
+                    "paper Eq. 3   {:.4e} N·m per unit τ_D (b = 0, raw numerator); ours in that limit: {}",
+                    r.paper_eq3_torque_threshold,
+                    r.undamped_raw_torque_threshold
+                        .map_or_else(|| "none (unstable for all)".to_string(), |x| format!("{x:.4e}"))
+                );
+            }
+        }
+        Cmd::Calibrate {
+            s,
+            points,
+            out,
+            json,
+        } => {
+            let sc = load(&s)?;
+            let fit = calibrate(&sc, &CalibrationOptions { points })?;
+            if let Some(path) = &out {
+                let tmp = path.with_extension("partial");
+                std::fs::write(&tmp, fit.to_toml())
+                    .and_then(|()| std::fs::rename(&tmp, path))
+                    .map_err(|e| SimError::Io {
+                        path: path.display().to_string(),
+                        source: e,
+                    })?;
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&fit)
+                        .map_err(|e| SimError::Request(e.to_string()))?
+                );
+            } else {
+                println!(
+                    "{} samples, RMS residual {:.3} rad/s, least-squares Ke {:.5} V·s/rad (solver {})",
+                    fit.samples, fit.rms_residual_rad_s, fit.linear_ke_v_s_per_rad, fit.status
+                );
+                print!("{}", fit.to_toml());
+            }
+        }
+        Cmd::Keys => {
+            let mut out = std::io::stdout().lock();
+            for k in KEYS {
+                let d = match k.default {
+                    DefaultValue::Num(x) => format!("{x}"),
+                    DefaultValue::Str(s) => format!("{s:?}"),
+                    DefaultValue::EmptyList => "[]".to_string(),
+                };
+                let _ = writeln!(
+                    out,
+                    "{:34} {:>14}  {} — {}",
+                    k.key,
+                    d,
+                    k.kind.describe(),
+                    k.doc
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

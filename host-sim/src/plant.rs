@@ -1,0 +1,541 @@
+//! The motor + wing plant at two fidelities, behind one interface.
+//!
+//! Both fidelities advance the plant by one PWM period under a [`DriveCommand`], read the
+//! true terminal voltages at the requested instants of that period, and keep an energy
+//! [`Ledger`]. Timing follows `docs/core-api.md`: a `Drive` period is ON (drive) for
+//! `|duty|·T` from the period start, then COAST until its end; `Coast` and `Brake` hold for
+//! the whole period.
+//!
+//! - [`AveragedPlant`]: the motor replaced by its PWM-period average (see
+//!   [`crate::motor`]): `τ_m = K_t |d| (sign(d) V_s − K_e ω)/R`, integrated by RK4 with one
+//!   step per period (`sim.averaged_step_us`, finer near the stroke stop). Terminal samples
+//!   use a cubic Hermite interpolation of ω inside the step; during the ON part they read
+//!   the supply, in COAST the floating back-EMF (the diode-clamp interval, a few µs, is
+//!   not represented). Supply energy is exact for the step: `∫|d| V_s (V_s − sign(d) K_e ω)/R dt
+//!   = |d| V_s (V_s h − sign(d) K_e Δφ)/R`.
+//! - [`SwitchingPlant`]: every PWM edge and every sample instant is an event; between
+//!   events the topology is fixed, the current follows the closed-form RL solution
+//!   ([`crate::motor::RlStep`], exact in L/R) and the mechanics take RK4 steps of at most
+//!   `sim.switching_step_us` while current flows (100 µs when floating). In coast the
+//!   diode-clamp phase ends exactly at the current's zero crossing.
+
+use crate::motor::{terminal_voltages, BridgeParams, BridgeState, MotorParams, RlStep, Topology};
+use crate::wing::{MechEnergy, MechState, Mechanics};
+
+/// What the bridge is told to do for one PWM period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DriveCommand {
+    /// Drive for `|duty|·T` (forward if `duty > 0`), then coast.
+    Drive {
+        /// Signed duty in `[−1, 1]`.
+        duty: f64,
+    },
+    /// High impedance for the whole period.
+    Coast,
+    /// Both low-side switches on for the whole period.
+    Brake,
+}
+
+impl DriveCommand {
+    /// Signed duty (0 for coast and brake).
+    #[must_use]
+    pub fn duty(self) -> f64 {
+        match self {
+            DriveCommand::Drive { duty } => duty,
+            _ => 0.0,
+        }
+    }
+
+    /// Bridge state at `offset` seconds into a period of length `period`.
+    #[must_use]
+    pub fn bridge_at(self, offset: f64, period: f64) -> BridgeState {
+        match self {
+            DriveCommand::Drive { duty } => {
+                if offset < duty.abs() * period {
+                    if duty > 0.0 {
+                        BridgeState::Forward
+                    } else {
+                        BridgeState::Reverse
+                    }
+                } else {
+                    BridgeState::Coast
+                }
+            }
+            DriveCommand::Coast => BridgeState::Coast,
+            DriveCommand::Brake => BridgeState::Brake,
+        }
+    }
+
+    /// Log code of the period's command: 0 coast, 1 forward, 2 reverse, 3 brake.
+    #[must_use]
+    pub fn code(self) -> u8 {
+        match self {
+            DriveCommand::Drive { duty } if duty > 0.0 => 1,
+            DriveCommand::Drive { duty } if duty < 0.0 => 2,
+            DriveCommand::Drive { .. } | DriveCommand::Coast => 0,
+            DriveCommand::Brake => 3,
+        }
+    }
+}
+
+/// True terminal voltages at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TerminalReading {
+    /// Offset from the period start (s).
+    pub offset: f64,
+    /// OUT1 (V).
+    pub v1: f64,
+    /// OUT2 (V).
+    pub v2: f64,
+    /// True stroke velocity at that instant (rad/s), for logging only.
+    pub omega: f64,
+}
+
+/// Electrical energies (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ElecEnergy {
+    /// Energy drawn from the supply (negative when regenerating).
+    pub supply: f64,
+    /// Copper loss `∫ R i² dt`.
+    pub copper: f64,
+    /// Body-diode loss `∫ 2 V_f |i| dt`.
+    pub diode: f64,
+}
+
+/// Energy ledger of a plant since its start.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Ledger {
+    /// Electrical side.
+    pub elec: ElecEnergy,
+    /// Mechanical side.
+    pub mech: MechEnergy,
+}
+
+/// What one period did, for logging.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PeriodResult {
+    /// Period-average winding current (A).
+    pub mean_current: f64,
+    /// Winding current at the end of the period (A); the average model reports the mean.
+    pub end_current: f64,
+}
+
+/// One PWM period of plant.
+pub trait Plant {
+    /// Advances by one period of length `period` under `cmd`, reading the terminals at the
+    /// sorted `offsets` (from the period start) into `readings` (cleared first).
+    fn run_period(
+        &mut self,
+        cmd: DriveCommand,
+        period: f64,
+        offsets: &[f64],
+        readings: &mut Vec<TerminalReading>,
+    ) -> PeriodResult;
+    /// Mechanical state.
+    fn mech_state(&self) -> MechState;
+    /// Energy ledger.
+    fn ledger(&self) -> Ledger;
+    /// Stored energy: mechanical plus magnetic (J).
+    fn stored_energy(&self) -> f64;
+}
+
+/// The physical pieces both fidelities share.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantModel {
+    /// Output-shaft mechanics.
+    pub mech: Mechanics,
+    /// Motor constants.
+    pub motor: MotorParams,
+    /// Bridge parameters.
+    pub bridge: BridgeParams,
+    /// ADC divider reference (V), which sets where floating terminals sit.
+    pub divider_reference_v: f64,
+}
+
+/// Averaged fidelity, see the module docs.
+#[derive(Clone, Debug)]
+pub struct AveragedPlant {
+    m: PlantModel,
+    s: MechState,
+    ledger: Ledger,
+    step: f64,
+    ideal: bool,
+}
+
+impl AveragedPlant {
+    /// A plant at state `s0`, with RK4 steps of at most `step` s; `ideal` selects the
+    /// textbook average without the winding's L/R (see [`DriveCommand`] docs of the
+    /// module).
+    #[must_use]
+    pub fn new(m: PlantModel, s0: MechState, step: f64, ideal: bool) -> AveragedPlant {
+        AveragedPlant {
+            m,
+            s: s0,
+            ledger: Ledger::default(),
+            step,
+            ideal,
+        }
+    }
+}
+
+/// Period averages of one drive/coast PWM period at a frozen speed `omega`:
+/// `(mean current (A), supply energy (J), diode energy (J), copper energy (J))`; the copper
+/// loss is what remains of the supply energy after the diodes and the electromechanical
+/// conversion `K_e ω Q` (the winding's magnetic energy is zero at both period ends).
+///
+/// `ideal`: the textbook average `ī = |d|(sign(d)V_s − K_e ω)/R`, no supply return.
+/// Otherwise the exact RL waveform of the period (current zero at the period start):
+/// during `T_on = |d|T`, `i = I_ss(1 − e^{−t/τ})`, `I_ss = (σV_s − K_e ω)/R`; then the
+/// diode clamp `i = i_∞ + (i_on − i_∞)e^{−t/τ}`, `i_∞ = (−σ_i(V_s+2V_f) − K_e ω)/R`, until
+/// it reaches zero at `t_z = τ ln(1 − i_on/i_∞)` (capped at the period end). The charges
+/// `Q_on = I_ss(T_on − τ(1 − e^{−T_on/τ}))` and
+/// `Q_off = i_∞ t_z + (i_on − i_∞) τ (1 − e^{−t_z/τ})` give `ī = (Q_on + Q_off)/T`, the
+/// supply energy `σV_s Q_on − V_s|Q_off|` and the diode loss `2V_f|Q_off|`.
+fn period_average(
+    m: &PlantModel,
+    cmd: DriveCommand,
+    omega: f64,
+    period: f64,
+    ideal: bool,
+) -> (f64, f64, f64, f64) {
+    let ke = m.motor.ke;
+    let (i, supply, diode) = electrical_average(m, cmd, omega, period, ideal);
+    (i, supply, diode, supply - diode - ke * omega * i * period)
+}
+
+fn electrical_average(
+    m: &PlantModel,
+    cmd: DriveCommand,
+    omega: f64,
+    period: f64,
+    ideal: bool,
+) -> (f64, f64, f64) {
+    let (r, ke) = (m.motor.resistance, m.motor.ke);
+    let vs = m.bridge.supply_v;
+    match cmd {
+        DriveCommand::Drive { duty } if duty != 0.0 => {
+            let sigma = duty.signum();
+            let i_ss = (sigma * vs - ke * omega) / r;
+            let t_on = duty.abs().min(1.0) * period;
+            if ideal {
+                let q = i_ss * t_on;
+                return (q / period, sigma * vs * q, 0.0);
+            }
+            let tau = m.motor.inductance / r;
+            let e_on = (-t_on / tau).exp();
+            let q_on = i_ss * (t_on - tau * (1.0 - e_on));
+            let i_on = i_ss * (1.0 - e_on);
+            let mut q_off = 0.0;
+            if i_on != 0.0 {
+                let clamp = vs + 2.0 * m.bridge.diode_drop_v;
+                let i_inf = (-i_on.signum() * clamp - ke * omega) / r;
+                let ratio = 1.0 - i_on / i_inf;
+                if i_inf * i_on < 0.0 && ratio > 1.0 {
+                    let t_z = (tau * ratio.ln()).min(period - t_on);
+                    q_off = i_inf * t_z + (i_on - i_inf) * tau * (1.0 - (-t_z / tau).exp());
+                }
+            }
+            (
+                (q_on + q_off) / period,
+                sigma * vs * q_on - vs * q_off.abs(),
+                2.0 * m.bridge.diode_drop_v * q_off.abs(),
+            )
+        }
+        DriveCommand::Brake => (-ke * omega / r, 0.0, 0.0),
+        _ => (0.0, 0.0, 0.0),
+    }
+}
+
+/// A period's averages, linearised in ω about the speed at the period start (they are
+/// affine in ω up to the small dependence of the diode-clamp time on the back-EMF).
+#[derive(Clone, Copy, Debug)]
+struct LinearAverage {
+    omega_ref: f64,
+    current: f64,
+    current_slope: f64,
+    supply: f64,
+    supply_slope: f64,
+    diode: f64,
+    diode_slope: f64,
+    copper: f64,
+    copper_slope: f64,
+}
+
+impl LinearAverage {
+    fn new(m: &PlantModel, cmd: DriveCommand, omega: f64, period: f64, ideal: bool) -> Self {
+        let d = 1.0;
+        let (i0, s0, q0, c0) = period_average(m, cmd, omega, period, ideal);
+        let (i1, s1, q1, c1) = period_average(m, cmd, omega + d, period, ideal);
+        LinearAverage {
+            omega_ref: omega,
+            current: i0,
+            current_slope: (i1 - i0) / d,
+            supply: s0,
+            supply_slope: (s1 - s0) / d,
+            diode: q0,
+            diode_slope: (q1 - q0) / d,
+            copper: c0,
+            copper_slope: (c1 - c0) / d,
+        }
+    }
+
+    #[inline]
+    fn current(&self, omega: f64) -> f64 {
+        self.current + self.current_slope * (omega - self.omega_ref)
+    }
+}
+
+/// Cubic Hermite interpolation of `y` on `[0, h]` from end values and slopes.
+#[inline]
+fn hermite(y0: f64, dy0: f64, y1: f64, dy1: f64, h: f64, t: f64) -> f64 {
+    let u = t / h;
+    let u2 = u * u;
+    let u3 = u2 * u;
+    (2.0 * u3 - 3.0 * u2 + 1.0) * y0
+        + (u3 - 2.0 * u2 + u) * h * dy0
+        + (-2.0 * u3 + 3.0 * u2) * y1
+        + (u3 - u2) * h * dy1
+}
+
+impl Plant for AveragedPlant {
+    fn run_period(
+        &mut self,
+        cmd: DriveCommand,
+        period: f64,
+        offsets: &[f64],
+        readings: &mut Vec<TerminalReading>,
+    ) -> PeriodResult {
+        readings.clear();
+        let m = self.m;
+        let kt = m.motor.kt;
+        // Substeps: one per period normally, ≤ 25 µs near the stop (stiff contact).
+        let h_max = if m.mech.near_stop(self.s, 0.15) {
+            self.step.min(25e-6)
+        } else {
+            self.step
+        };
+        let n = (period / h_max).ceil().max(1.0) as usize;
+        let h = period / n as f64;
+        let mut next_sample = 0;
+        let mut charge = 0.0;
+        let avg = LinearAverage::new(&m, cmd, self.s.omega, period, self.ideal);
+        for k in 0..n {
+            let t0 = k as f64 * h;
+            let s0 = self.s;
+            let a0 = m.mech.accel(s0, kt * avg.current(s0.omega));
+            m.mech
+                .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, w| {
+                    kt * avg.current(w)
+                });
+            // Per-period energies are affine in ω, so their integral over the step is
+            // exact at the mean speed Δφ/h.
+            let w_mean = (self.s.phi - s0.phi) / h - avg.omega_ref;
+            let frac = h / period;
+            charge += (avg.current + avg.current_slope * w_mean) * h;
+            self.ledger.elec.supply += (avg.supply + avg.supply_slope * w_mean) * frac;
+            self.ledger.elec.diode += (avg.diode + avg.diode_slope * w_mean) * frac;
+            self.ledger.elec.copper += (avg.copper + avg.copper_slope * w_mean) * frac;
+            if next_sample < offsets.len() {
+                let a1 = m.mech.accel(self.s, kt * avg.current(self.s.omega));
+                while next_sample < offsets.len() && offsets[next_sample] < t0 + h + 1e-15 {
+                    let off = offsets[next_sample];
+                    let w = hermite(s0.omega, a0, self.s.omega, a1, h, (off - t0).clamp(0.0, h));
+                    let emf = m.motor.ke * w;
+                    let top = match cmd.bridge_at(off, period) {
+                        BridgeState::Coast => Topology::Float,
+                        st => Topology::of(st, 1.0, emf, &m.bridge),
+                    };
+                    let (v1, v2) = terminal_voltages(top, emf, &m.bridge, m.divider_reference_v);
+                    readings.push(TerminalReading {
+                        offset: off,
+                        v1,
+                        v2,
+                        omega: w,
+                    });
+                    next_sample += 1;
+                }
+            }
+        }
+        let mean = charge / period;
+        PeriodResult {
+            mean_current: mean,
+            end_current: mean,
+        }
+    }
+
+    fn mech_state(&self) -> MechState {
+        self.s
+    }
+
+    fn ledger(&self) -> Ledger {
+        self.ledger
+    }
+
+    fn stored_energy(&self) -> f64 {
+        self.m.mech.stored_energy(self.s)
+    }
+}
+
+/// Switching fidelity, see the module docs.
+#[derive(Clone, Debug)]
+pub struct SwitchingPlant {
+    m: PlantModel,
+    s: MechState,
+    i: f64,
+    ledger: Ledger,
+    h_conduct: f64,
+    h_float: f64,
+}
+
+impl SwitchingPlant {
+    /// A plant at state `s0` with zero current; RK4 steps of at most `h_conduct` while
+    /// current flows.
+    #[must_use]
+    pub fn new(m: PlantModel, s0: MechState, h_conduct: f64) -> SwitchingPlant {
+        SwitchingPlant {
+            m,
+            s: s0,
+            i: 0.0,
+            ledger: Ledger::default(),
+            h_conduct,
+            h_float: 100e-6_f64.max(h_conduct),
+        }
+    }
+
+    /// Winding current (A).
+    #[must_use]
+    pub fn current(&self) -> f64 {
+        self.i
+    }
+
+    /// Advances `dt` with the bridge in `state`; returns `∫ i dt`.
+    fn advance(&mut self, state: BridgeState, dt: f64) -> f64 {
+        let m = self.m;
+        let (kt, ke) = (m.motor.kt, m.motor.ke);
+        let near = m.mech.near_stop(self.s, 0.15);
+        let mut left = dt;
+        let mut charge = 0.0;
+        let mut guard = 0u32;
+        while left > 1e-13 && guard < 1_000_000 {
+            guard += 1;
+            let emf = ke * self.s.omega;
+            let top = Topology::of(state, self.i, emf, &m.bridge);
+            let h_lim = if near {
+                self.h_conduct.min(10e-6)
+            } else {
+                self.h_conduct
+            };
+            if let Topology::Float = top {
+                let h = left.min(if near { h_lim } else { self.h_float });
+                m.mech
+                    .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, _| 0.0);
+                left -= h;
+                continue;
+            }
+            let mut h = left.min(h_lim);
+            let a0 = m.mech.accel(self.s, kt * self.i);
+            let v = top.winding_voltage(emf, &m.bridge);
+            let step = RlStep::new(&m.motor, v, self.i, emf, ke * a0);
+            let mut to_zero = false;
+            if let Topology::DiodeClamp { .. } = top {
+                if self.i != 0.0 {
+                    if let Some(tz) = step.zero_crossing(h) {
+                        h = tz;
+                        to_zero = true;
+                    }
+                }
+            }
+            if h > 0.0 {
+                m.mech
+                    .rk4_step(&mut self.s, &mut self.ledger.mech, h, |t, _| {
+                        kt * step.current(t)
+                    });
+                let (qi, qi2) = step.integrals(h);
+                charge += qi;
+                self.ledger.elec.copper += m.motor.resistance * qi2;
+                match top {
+                    Topology::Driven { supply_sign, .. } => {
+                        self.ledger.elec.supply += supply_sign * m.bridge.supply_v * qi;
+                    }
+                    Topology::DiodeClamp { sign } => {
+                        let q_abs = sign * qi;
+                        self.ledger.elec.supply -= m.bridge.supply_v * q_abs;
+                        self.ledger.elec.diode += 2.0 * m.bridge.diode_drop_v * q_abs;
+                    }
+                    Topology::Float => {}
+                }
+            }
+            self.i = if to_zero { 0.0 } else { step.current(h) };
+            left -= h;
+        }
+        charge
+    }
+
+    fn read(&self, state: BridgeState, offset: f64) -> TerminalReading {
+        let emf = self.m.motor.ke * self.s.omega;
+        let top = Topology::of(state, self.i, emf, &self.m.bridge);
+        let (v1, v2) = terminal_voltages(top, emf, &self.m.bridge, self.m.divider_reference_v);
+        TerminalReading {
+            offset,
+            v1,
+            v2,
+            omega: self.s.omega,
+        }
+    }
+}
+
+impl Plant for SwitchingPlant {
+    fn run_period(
+        &mut self,
+        cmd: DriveCommand,
+        period: f64,
+        offsets: &[f64],
+        readings: &mut Vec<TerminalReading>,
+    ) -> PeriodResult {
+        readings.clear();
+        let edge = match cmd {
+            DriveCommand::Drive { duty } => (duty.abs() * period).min(period),
+            _ => period,
+        };
+        let mut t = 0.0;
+        let mut charge = 0.0;
+        let mut k = 0;
+        let mut edge_done = !(edge > 0.0 && edge < period);
+        // Walk the events in time order: samples, the ON→COAST edge, the period end.
+        loop {
+            let next_edge = if edge_done { period } else { edge };
+            let (target, is_sample) = match offsets.get(k) {
+                Some(&o) if o.clamp(0.0, period) <= next_edge => (o.clamp(0.0, period), true),
+                _ => (next_edge, false),
+            };
+            if target > t {
+                charge += self.advance(cmd.bridge_at(t, period), target - t);
+                t = target;
+            }
+            if is_sample {
+                readings.push(self.read(cmd.bridge_at(target, period), target));
+                k += 1;
+            } else if !edge_done {
+                edge_done = true;
+            } else {
+                break;
+            }
+        }
+        PeriodResult {
+            mean_current: charge / period,
+            end_current: self.i,
+        }
+    }
+
+    fn mech_state(&self) -> MechState {
+        self.s
+    }
+
+    fn ledger(&self) -> Ledger {
+        self.ledger
+    }
+
+    fn stored_energy(&self) -> f64 {
+        self.m.mech.stored_energy(self.s) + 0.5 * self.m.motor.inductance * self.i * self.i
+    }
+}

@@ -1,0 +1,178 @@
+//! (μ, r3) grids for the paper's Fig. 3A,B, in parallel over the cores (rayon), each point
+//! a full closed-loop run, with the linear Hopf threshold beside it.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::scenario::Scenario;
+use crate::sim::{simulate_with, RunOptions};
+use crate::stability::LinearModel;
+
+/// A `start:stop:n` range (inclusive, `n` points).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// First value.
+    pub start: f64,
+    /// Last value.
+    pub stop: f64,
+    /// Number of points (≥ 1).
+    pub n: usize,
+}
+
+impl Range {
+    /// Parses `START:STOP:N` (or a single value).
+    pub fn parse(name: &str, text: &str) -> Result<Range, SimError> {
+        let bad = || {
+            SimError::invalid(
+                name,
+                text,
+                "must be START:STOP:N with numbers START, STOP and a count N in [1, 10000]",
+            )
+        };
+        let parts: Vec<&str> = text.split(':').collect();
+        match parts.as_slice() {
+            [v] => {
+                let v: f64 = v.trim().parse().map_err(|_| bad())?;
+                Ok(Range {
+                    start: v,
+                    stop: v,
+                    n: 1,
+                })
+            }
+            [a, b, n] => {
+                let a: f64 = a.trim().parse().map_err(|_| bad())?;
+                let b: f64 = b.trim().parse().map_err(|_| bad())?;
+                let n: usize = n.trim().parse().map_err(|_| bad())?;
+                if !(1..=10_000).contains(&n) || !a.is_finite() || !b.is_finite() {
+                    return Err(bad());
+                }
+                Ok(Range {
+                    start: a,
+                    stop: b,
+                    n,
+                })
+            }
+            _ => Err(bad()),
+        }
+    }
+
+    /// The values.
+    #[must_use]
+    pub fn values(&self) -> Vec<f64> {
+        if self.n == 1 {
+            return vec![self.start];
+        }
+        (0..self.n)
+            .map(|i| self.start + (self.stop - self.start) * i as f64 / (self.n - 1) as f64)
+            .collect()
+    }
+}
+
+/// What to sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSpec {
+    /// Base scenario.
+    pub base: Scenario,
+    /// μ values.
+    pub mu: Range,
+    /// r3 values (1/s).
+    pub r3: Range,
+}
+
+/// One grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SweepPoint {
+    /// μ.
+    pub mu: f64,
+    /// r3 (1/s).
+    pub r3_per_s: f64,
+    /// Steady frequency (Hz), NaN if not oscillating.
+    pub frequency_hz: f64,
+    /// Half amplitude (°).
+    pub amplitude_deg: f64,
+    /// Steady oscillation reached.
+    pub converged: bool,
+    /// Oscillating at all.
+    pub oscillating: bool,
+    /// Envelope growth (1/s).
+    pub growth_per_s: f64,
+    /// Linear Hopf threshold in μ at this r3 (NaN: unstable for every μ > 0).
+    pub mu_threshold_linear: f64,
+    /// Largest real part of the linearisation's eigenvalues (1/s).
+    pub max_real_eigenvalue: f64,
+    /// Mean electrical power (W).
+    pub electrical_w: f64,
+}
+
+impl SweepPoint {
+    /// CSV header matching [`SweepPoint::csv_row`].
+    pub const CSV_HEADER: &'static str = "mu,r3_per_s,frequency_hz,amplitude_deg,converged,oscillating,growth_per_s,mu_threshold_linear,max_real_eigenvalue,electrical_w";
+
+    /// One CSV row.
+    #[must_use]
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{}",
+            self.mu,
+            self.r3_per_s,
+            self.frequency_hz,
+            self.amplitude_deg,
+            u8::from(self.converged),
+            u8::from(self.oscillating),
+            self.growth_per_s,
+            self.mu_threshold_linear,
+            self.max_real_eigenvalue,
+            self.electrical_w
+        )
+    }
+}
+
+/// Runs the grid (r3 outer, μ inner in the output order). `progress` is called after each
+/// point with the number done.
+pub fn sweep(
+    spec: &SweepSpec,
+    progress: Option<&(dyn Fn(usize) + Sync)>,
+) -> Result<Vec<SweepPoint>, SimError> {
+    let mut points = Vec::new();
+    for r3 in spec.r3.values() {
+        for mu in spec.mu.values() {
+            let mut s = spec.base.clone();
+            s.set_f64("dsa.mu", mu)?;
+            s.set_f64("dsa.r3_per_s", r3)?;
+            s.check_consistency()?;
+            points.push(s);
+        }
+    }
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    points
+        .par_iter()
+        .map(|s| {
+            let run = simulate_with(
+                s,
+                &RunOptions {
+                    record: false,
+                    progress: None,
+                },
+            )?;
+            let lin = LinearModel::of(s)?;
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if let Some(p) = progress {
+                p(n);
+            }
+            let sm = &run.summary;
+            Ok(SweepPoint {
+                mu: s.get_f64("dsa.mu"),
+                r3_per_s: s.get_f64("dsa.r3_per_s"),
+                frequency_hz: sm.frequency_hz.unwrap_or(f64::NAN),
+                amplitude_deg: sm.amplitude_deg,
+                converged: sm.converged,
+                oscillating: sm.oscillating,
+                growth_per_s: sm.steady.growth_per_s,
+                mu_threshold_linear: lin.mu_threshold().map_or(f64::NAN, |x| x.0),
+                max_real_eigenvalue: lin.eigenvalues().first().map_or(f64::NAN, |e| e.re),
+                electrical_w: sm.power.electrical_w,
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,240 @@
+//! Wing-stroke mechanics on the motor output shaft.
+//!
+//! # Equation
+//!
+//! The paper's Eq. 1 plus the linear dissipation that a finite onset needs
+//! (PHYSICS-NOTES §2), the gearbox's Coulomb friction and a stroke stop:
+//!
+//! ```text
+//! I φ'' + b φ' + Γ|φ'|φ' + τ_c tanh(φ'/ω_c) + k φ + τ_stop(φ, φ') = τ_m
+//! ```
+//!
+//! - `I = I_wing + I_motor`: wing (with added mass) plus the motor and gearbox inertia
+//!   reflected to the output shaft (paper: 541 g·mm², Fig. S2).
+//! - `b`: gearbox viscous friction; `τ_c`: gearbox Coulomb friction, regularised with
+//!   `tanh(φ'/ω_c)`, `ω_c` = [`COULOMB_SMOOTHING_RAD_S`], so that the right-hand side stays
+//!   Lipschitz for RK4 (a stick-slip model would need event handling at every reversal).
+//! - `Γ|φ'|φ'`: time-averaged quadratic aerodynamic drag (paper Eq. 1).
+//! - `k φ`: the steel coil spring in parallel with the wing (paper: 12.9 N·mm/rad, unit
+//!   corrected, PHYSICS-NOTES §1).
+//! - `τ_stop`: a stiff spring–damper acting only past `|φ| > φ_stop` (the stroke stop of the
+//!   hinge/connector): `τ_stop = sign(φ) (k_s (|φ| − φ_stop)) + c_s φ'` when in contact.
+//!   It is conservative apart from `c_s`, and its potential is counted in the energy
+//!   bookkeeping.
+//! - `τ_m`: motor torque at the output shaft, `K_t i` (see [`crate::motor`]).
+//!
+//! Integration is classical RK4, with the motor torque supplied by the caller as a function
+//! of time within the step and of the stage velocity. The power terms (shaft, viscous, aero,
+//! Coulomb, stop damping) are integrated as extra states so that the energy ledger is
+//! consistent with the trajectory to the order of the method.
+
+/// Velocity scale (rad/s) of the `tanh` regularisation of Coulomb friction.
+pub const COULOMB_SMOOTHING_RAD_S: f64 = 0.5;
+
+/// Lumped output-shaft mechanics of one wing (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mechanics {
+    /// Total inertia `I` (kg·m²).
+    pub inertia: f64,
+    /// Spring stiffness `k` (N·m/rad).
+    pub stiffness: f64,
+    /// Quadratic aerodynamic drag `Γ` (N·m·s²/rad²).
+    pub drag: f64,
+    /// Viscous friction `b` (N·m·s/rad).
+    pub viscous: f64,
+    /// Coulomb friction `τ_c` (N·m).
+    pub coulomb: f64,
+    /// Stroke stop angle `φ_stop` (rad).
+    pub stop_angle: f64,
+    /// Stop stiffness `k_s` (N·m/rad).
+    pub stop_stiffness: f64,
+    /// Stop damping `c_s` (N·m·s/rad).
+    pub stop_damping: f64,
+}
+
+/// Mechanical state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MechState {
+    /// Stroke angle φ (rad).
+    pub phi: f64,
+    /// Stroke velocity φ' (rad/s).
+    pub omega: f64,
+}
+
+/// Energies (J) integrated on the mechanical side.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MechEnergy {
+    /// Work done by the motor on the shaft, `∫ τ_m φ' dt`.
+    pub shaft: f64,
+    /// Viscous loss `∫ b φ'² dt`.
+    pub viscous: f64,
+    /// Aerodynamic loss `∫ Γ |φ'|³ dt`.
+    pub aero: f64,
+    /// Coulomb loss `∫ τ_c tanh(φ'/ω_c) φ' dt`.
+    pub coulomb: f64,
+    /// Stop damping loss `∫ c_s φ'² dt` while in contact.
+    pub stop: f64,
+}
+
+impl MechEnergy {
+    /// All dissipated mechanical energy.
+    #[must_use]
+    pub fn dissipated(&self) -> f64 {
+        self.viscous + self.aero + self.coulomb + self.stop
+    }
+}
+
+impl Mechanics {
+    /// Passive torque (everything except the motor) on the left-hand side, and the powers
+    /// `(viscous, aero, coulomb, stop_damping)` it dissipates.
+    #[inline]
+    fn passive(&self, phi: f64, omega: f64) -> (f64, [f64; 4]) {
+        let visc = self.viscous * omega;
+        let aero = self.drag * omega.abs() * omega;
+        let coul = if self.coulomb > 0.0 {
+            self.coulomb * (omega / COULOMB_SMOOTHING_RAD_S).tanh()
+        } else {
+            0.0
+        };
+        let over = phi.abs() - self.stop_angle;
+        let (stop_k, stop_c) = if over > 0.0 {
+            (
+                self.stop_stiffness * over * phi.signum(),
+                self.stop_damping * omega,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let torque = visc + aero + coul + self.stiffness * phi + stop_k + stop_c;
+        (
+            torque,
+            [visc * omega, aero * omega, coul * omega, stop_c * omega],
+        )
+    }
+
+    /// Angular acceleration for a motor torque `tau_m` (N·m).
+    #[inline]
+    #[must_use]
+    pub fn accel(&self, s: MechState, tau_m: f64) -> f64 {
+        (tau_m - self.passive(s.phi, s.omega).0) / self.inertia
+    }
+
+    /// Stored mechanical energy: kinetic, spring and stop potential (J).
+    #[must_use]
+    pub fn stored_energy(&self, s: MechState) -> f64 {
+        let over = (s.phi.abs() - self.stop_angle).max(0.0);
+        0.5 * self.inertia * s.omega * s.omega
+            + 0.5 * self.stiffness * s.phi * s.phi
+            + 0.5 * self.stop_stiffness * over * over
+    }
+
+    /// Whether the state is in, or within `margin` rad of, the stop.
+    #[must_use]
+    pub fn near_stop(&self, s: MechState, margin: f64) -> bool {
+        s.phi.abs() > self.stop_angle - margin
+    }
+
+    /// One RK4 step of length `h`. `torque(t, omega)` is the motor torque at time `t` in
+    /// `[0, h]` from the step start, for a stage velocity `omega`.
+    #[inline]
+    pub fn rk4_step<F: Fn(f64, f64) -> f64>(
+        &self,
+        s: &mut MechState,
+        e: &mut MechEnergy,
+        h: f64,
+        torque: F,
+    ) {
+        let f = |t: f64, phi: f64, omega: f64| -> ([f64; 2], [f64; 5]) {
+            let tau = torque(t, omega);
+            let (passive, p) = self.passive(phi, omega);
+            (
+                [omega, (tau - passive) / self.inertia],
+                [tau * omega, p[0], p[1], p[2], p[3]],
+            )
+        };
+        let (k1, p1) = f(0.0, s.phi, s.omega);
+        let (k2, p2) = f(0.5 * h, s.phi + 0.5 * h * k1[0], s.omega + 0.5 * h * k1[1]);
+        let (k3, p3) = f(0.5 * h, s.phi + 0.5 * h * k2[0], s.omega + 0.5 * h * k2[1]);
+        let (k4, p4) = f(h, s.phi + h * k3[0], s.omega + h * k3[1]);
+        let w = h / 6.0;
+        s.phi += w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
+        s.omega += w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+        let q = |j: usize| w * (p1[j] + 2.0 * p2[j] + 2.0 * p3[j] + p4[j]);
+        e.shaft += q(0);
+        e.viscous += q(1);
+        e.aero += q(2);
+        e.coulomb += q(3);
+        e.stop += q(4);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mech() -> Mechanics {
+        Mechanics {
+            inertia: 1141e-9,
+            stiffness: 12.9e-3,
+            drag: 0.0,
+            viscous: 0.0,
+            coulomb: 0.0,
+            stop_angle: 2.0,
+            stop_stiffness: 10.0,
+            stop_damping: 0.0,
+        }
+    }
+
+    // Undamped: the free oscillation runs at sqrt(k/I) (24.6 Hz for 541 g·mm² in the paper;
+    // 16.9 Hz for our 1141 g·mm²) and conserves energy to RK4 accuracy.
+    #[test]
+    fn free_oscillation_matches_analytic() {
+        let m = mech();
+        let wn = (m.stiffness / m.inertia).sqrt();
+        let mut s = MechState {
+            phi: 0.5,
+            omega: 0.0,
+        };
+        let mut e = MechEnergy::default();
+        let e0 = m.stored_energy(s);
+        let h = 1e-5;
+        let n = 100_000; // 1 s
+        for _ in 0..n {
+            m.rk4_step(&mut s, &mut e, h, |_, _| 0.0);
+        }
+        let t = n as f64 * h;
+        assert!((s.phi - 0.5 * (wn * t).cos()).abs() < 1e-6);
+        assert!((m.stored_energy(s) - e0).abs() / e0 < 1e-9);
+    }
+
+    // With damping, the stored energy lost equals the integrated dissipation (ledger
+    // consistency) to integration accuracy.
+    #[test]
+    fn ledger_balances_dissipation() {
+        let m = Mechanics {
+            drag: 4.93e-7,
+            viscous: 1.5e-5,
+            coulomb: 2e-4,
+            stop_angle: 0.4,
+            stop_damping: 1e-3,
+            ..mech()
+        };
+        let mut s = MechState {
+            phi: 0.0,
+            omega: 200.0,
+        };
+        let mut e = MechEnergy::default();
+        let e0 = m.stored_energy(s);
+        for _ in 0..20_000 {
+            m.rk4_step(&mut s, &mut e, 1e-5, |_, _| 0.0);
+        }
+        let lost = e0 - m.stored_energy(s);
+        assert!(e.stop > 0.0, "the stop was reached");
+        // RK4 through the stiff stop contact: agreement to 1e-4 of the initial energy.
+        assert!(
+            (lost - e.dissipated()).abs() < 1e-4 * e0,
+            "{lost} vs {}",
+            e.dissipated()
+        );
+    }
+}
