@@ -1,0 +1,51 @@
+//! `dsa_wing._core`: the pyo3 extension module behind the Python package `dsa_wing`.
+//!
+//! A thin layer over the `dsa_sim` library: scenarios, closed-loop runs, (μ, r3) sweeps
+//! and the linear stability analysis, with numpy arrays out and Python exceptions that
+//! name the key. No physics lives here; every number comes from `dsa_sim`, so a run from
+//! Python is the same computation as `dsa-sim run` for the same scenario.
+//!
+//! Long computations release the GIL (`Python::detach`); sweeps run on rayon's pool (or on
+//! a pool of `threads` threads).
+
+use pyo3::prelude::*;
+
+mod convert;
+mod errors;
+mod run;
+mod scenario;
+mod study;
+
+/// The extension module.
+#[pymodule]
+mod _core {
+    #[pymodule_export]
+    use crate::errors::{ParameterError, UnknownKeyError};
+    #[pymodule_export]
+    use crate::run::{simulate, Run};
+    #[pymodule_export]
+    use crate::scenario::{key_specs, Scenario};
+    #[pymodule_export]
+    use crate::study::{mu_thresholds, stability, sweep};
+
+    use super::*;
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        m.add("TRACE_FIELDS", crate::run::TRACE_FIELDS.to_vec())?;
+        m.add(
+            "MCAP_TOPICS",
+            dsa_sim::mcap_out::TOPICS
+                .iter()
+                .map(|(t, f)| {
+                    (
+                        format!("/{}/{t}", dsa_sim::mcap_out::WING),
+                        f.iter().map(|s| (*s).to_string()).collect::<Vec<_>>(),
+                    )
+                })
+                .collect::<Vec<_>>(),
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,268 @@
+//! `simulate` and the `Run` it returns.
+
+use std::path::PathBuf;
+
+use dsa_sim::sim::{simulate_with, RunOptions};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::to_py_plain;
+use crate::errors::IntoPyResult;
+use crate::scenario::Scenario;
+
+/// Names of the per-period arrays, in the order of `dsa_sim::sim::Trace` (plus the
+/// differential terminal voltage `v_terminal`).
+pub const TRACE_FIELDS: &[&str] = &[
+    "t",
+    "phi",
+    "phi_dot",
+    "tau_d",
+    "u",
+    "duty",
+    "current",
+    "current_end",
+    "v_terminal1",
+    "v_terminal2",
+    "v_terminal",
+    "omega_est",
+    "valid",
+    "bridge_mode",
+    "fault",
+];
+
+/// One finished closed-loop run: per-PWM-period numpy arrays (read-only), the ADC
+/// samples, the summary and the scenario. Row `k` is period `k`; `t[k]` is its end.
+#[pyclass(module = "dsa_wing._core", name = "Run", frozen)]
+pub struct Run {
+    run: dsa_sim::Run,
+    arrays: Py<PyDict>,
+    samples: Py<PyDict>,
+}
+
+fn frozen_array<'py, T: numpy::Element>(py: Python<'py>, v: &[T]) -> PyResult<Bound<'py, PyAny>> {
+    let a = PyArray1::from_slice(py, v);
+    a.getattr("flags")?.setattr("writeable", false)?;
+    Ok(a.into_any())
+}
+
+impl Run {
+    fn new(py: Python<'_>, run: dsa_sim::Run) -> PyResult<Run> {
+        let tr = &run.trace;
+        let arrays = PyDict::new(py);
+        let diff: Vec<f64> = tr
+            .v_terminal1
+            .iter()
+            .zip(&tr.v_terminal2)
+            .map(|(a, b)| a - b)
+            .collect();
+        let f64_fields: [(&str, &[f64]); 12] = [
+            ("t", &tr.t),
+            ("phi", &tr.phi),
+            ("phi_dot", &tr.phi_dot),
+            ("tau_d", &tr.tau_d),
+            ("u", &tr.u),
+            ("duty", &tr.duty),
+            ("current", &tr.current),
+            ("current_end", &tr.current_end),
+            ("v_terminal1", &tr.v_terminal1),
+            ("v_terminal2", &tr.v_terminal2),
+            ("v_terminal", &diff),
+            ("omega_est", &tr.omega_est),
+        ];
+        for (name, v) in f64_fields {
+            arrays.set_item(name, frozen_array(py, v)?)?;
+        }
+        arrays.set_item("valid", frozen_array(py, &tr.valid)?)?;
+        arrays.set_item("bridge_mode", frozen_array(py, &tr.bridge_mode)?)?;
+        arrays.set_item("fault", frozen_array(py, &tr.fault)?)?;
+        let sa = &run.samples;
+        let samples = PyDict::new(py);
+        samples.set_item("t", frozen_array(py, &sa.t)?)?;
+        samples.set_item("v1", frozen_array(py, &sa.v1)?)?;
+        samples.set_item("v2", frozen_array(py, &sa.v2)?)?;
+        samples.set_item("omega_true", frozen_array(py, &sa.omega_true)?)?;
+        Ok(Run {
+            run,
+            arrays: arrays.unbind(),
+            samples: samples.unbind(),
+        })
+    }
+
+    fn field<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.arrays.bind(py).as_any().get_item(name)
+    }
+}
+
+#[pymethods]
+impl Run {
+    /// Period end times (s).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "t")
+    }
+    /// True stroke angle (rad).
+    #[getter]
+    fn phi<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "phi")
+    }
+    /// True stroke velocity (rad/s).
+    #[getter]
+    fn phi_dot<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "phi_dot")
+    }
+    /// dSA activation τ_D computed at the period end.
+    #[getter]
+    fn tau_d<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "tau_d")
+    }
+    /// Actuation command u = μ τ_D.
+    #[getter]
+    fn u<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "u")
+    }
+    /// Signed duty applied during the period.
+    #[getter]
+    fn duty<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "duty")
+    }
+    /// Period-average winding current (A).
+    #[getter]
+    fn current<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "current")
+    }
+    /// Winding current at the period end (A).
+    #[getter]
+    fn current_end<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "current_end")
+    }
+    /// Last OUT1 reading of the period (V; NaN if none).
+    #[getter]
+    fn v_terminal1<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "v_terminal1")
+    }
+    /// Last OUT2 reading of the period (V; NaN if none).
+    #[getter]
+    fn v_terminal2<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "v_terminal2")
+    }
+    /// Differential terminal voltage OUT1 − OUT2 of the last reading (V; NaN if none).
+    #[getter]
+    fn v_terminal<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "v_terminal")
+    }
+    /// Back-EMF speed estimate of the controller (rad/s).
+    #[getter]
+    fn omega_est<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "omega_est")
+    }
+    /// Whether the estimate was fresh.
+    #[getter]
+    fn valid<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "valid")
+    }
+    /// Bridge command of the period: 0 coast, 1 forward, 2 reverse, 3 brake.
+    #[getter]
+    fn bridge_mode<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "bridge_mode")
+    }
+    /// Fault bits of the tick (0 when none).
+    #[getter]
+    fn fault<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "fault")
+    }
+
+    /// Every ADC sample the controller received: `{"t", "v1", "v2", "omega_true"}`.
+    #[getter]
+    fn samples<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.samples.bind(py).copy()
+    }
+
+    /// All per-period arrays by name (a new dict of the same read-only arrays).
+    fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.arrays.bind(py).copy()
+    }
+
+    /// The run summary as a dict, exactly what `dsa-sim run --json` prints.
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py_plain(py, &self.run.summary)
+    }
+
+    /// The summary as the JSON text `dsa-sim run --json` writes.
+    fn summary_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.run.summary)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// The scenario that ran.
+    #[getter]
+    fn scenario(&self) -> Scenario {
+        Scenario {
+            inner: self.run.scenario.clone(),
+        }
+    }
+
+    /// PWM period (s).
+    #[getter]
+    fn period_s(&self) -> f64 {
+        self.run.period_s
+    }
+
+    /// Wall-clock time of the simulation loop (s).
+    #[getter]
+    fn wall_time_s(&self) -> f64 {
+        self.run.wall_time_s
+    }
+
+    /// Writes the run as MCAP (the same file `dsa-sim run --out` writes). Releases the
+    /// GIL while writing.
+    fn to_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let run = &self.run;
+        py.detach(|| dsa_sim::write_mcap(run, &path)).py_err(py)
+    }
+
+    fn __len__(&self) -> usize {
+        self.run.trace.t.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.run.summary;
+        let f = s
+            .frequency_hz
+            .map_or_else(|| "None".to_string(), |f| format!("{f:.3}"));
+        format!(
+            "Run(name={:?}, fidelity={}, periods={}, frequency_hz={f}, amplitude_deg={:.3}, converged={})",
+            s.name,
+            s.fidelity.name(),
+            s.periods,
+            s.amplitude_deg,
+            s.converged
+        )
+    }
+}
+
+/// Runs `scenario` with flat overrides `{"section.name_unit": value}` (checked, then the
+/// cross-key rules) and returns the [`Run`]. The GIL is released while simulating.
+/// `record=False` keeps only the summary (empty arrays).
+#[pyfunction]
+#[pyo3(signature = (scenario, overrides = None, record = true))]
+pub fn simulate(
+    py: Python<'_>,
+    scenario: &Scenario,
+    overrides: Option<&Bound<'_, PyDict>>,
+    record: bool,
+) -> PyResult<Run> {
+    let s = Scenario::with_overrides(py, &scenario.inner, overrides)?;
+    let run = py
+        .detach(|| {
+            simulate_with(
+                &s,
+                &RunOptions {
+                    record,
+                    progress: None,
+                },
+            )
+        })
+        .py_err(py)?;
+    Run::new(py, run)
+}
