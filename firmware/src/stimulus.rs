@@ -189,7 +189,10 @@ mod tests {
 
     #[test]
     fn records_round_trip() {
-        let h = StimulusHeader { n_periods: 7, pwm_hz: 2000 };
+        let h = StimulusHeader {
+            n_periods: 7,
+            pwm_hz: 2000,
+        };
         assert_eq!(StimulusHeader::from_bytes(&h.to_bytes()), Some(h));
         let mut r = StimulusRecord {
             supply_v: 15.0,

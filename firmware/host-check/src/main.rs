@@ -42,9 +42,11 @@ fn main() -> ExitCode {
     let r = match args.first().map(String::as_str) {
         Some("gen") => gen(&args[1..]),
         Some("compare") => compare(&args[1..]),
-        _ => Err("usage: dsa-firmware-host-check gen STIMULUS [--periods N] [--pwm-hz F] | \
+        _ => Err(
+            "usage: dsa-firmware-host-check gen STIMULUS [--periods N] [--pwm-hz F] | \
                   compare STIMULUS QEMU_OUT"
-            .to_string()),
+                .to_string(),
+        ),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -95,7 +97,11 @@ fn gen(args: &[String]) -> Result<(), String> {
         let t0 = f64::from(k) * period_s;
         let ripple = 0.05 * (2.0 * std::f64::consts::PI * 100.0 * t0).sin();
         // A supply dip below the controller's window for 10 periods.
-        let supply = if (1500..1510).contains(&k) { 4.5 } else { SUPPLY_V + ripple };
+        let supply = if (1500..1510).contains(&k) {
+            4.5
+        } else {
+            SUPPLY_V + ripple
+        };
         let mut rec = StimulusRecord {
             supply_v: supply as f32,
             count: plan.count.min(SYNC_MAX_SAMPLES as u8),
@@ -138,7 +144,10 @@ fn read_stimulus(path: &str) -> Result<(StimulusHeader, Vec<StimulusRecord>), St
     let hdr = StimulusHeader::from_bytes(&hdr).ok_or("bad stimulus magic")?;
     let body = &b[STIMULUS_HEADER_LEN..];
     if body.len() != hdr.n_periods as usize * STIMULUS_RECORD_LEN {
-        return Err(format!("{path}: length does not match {} periods", hdr.n_periods));
+        return Err(format!(
+            "{path}: length does not match {} periods",
+            hdr.n_periods
+        ));
     }
     let recs = body
         .chunks_exact(STIMULUS_RECORD_LEN)
@@ -178,7 +187,11 @@ fn compare(args: &[String]) -> Result<(), String> {
 
     let mut faults_seen = 0usize;
     let mut drive_periods = 0usize;
-    for (k, (rec, qb)) in recs.iter().zip(q.chunks_exact(OUTPUT_RECORD_LEN)).enumerate() {
+    for (k, (rec, qb)) in recs
+        .iter()
+        .zip(q.chunks_exact(OUTPUT_RECORD_LEN))
+        .enumerate()
+    {
         let out = wing.period(&PeriodInput {
             samples: rec.samples(),
             supply_v: rec.supply_v,
@@ -204,7 +217,9 @@ fn compare(args: &[String]) -> Result<(), String> {
             && t.next_plan == out.tick.next_plan
             && t.fault == out.tick.fault;
         if !same {
-            return Err(format!("period {k}: control path differs from bare dsa-core"));
+            return Err(format!(
+                "period {k}: control path differs from bare dsa-core"
+            ));
         }
         faults_seen += usize::from(qemu.faults != 0);
         drive_periods += usize::from(qemu.command == 1 || qemu.command == 2);

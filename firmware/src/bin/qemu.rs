@@ -201,8 +201,9 @@ mod semihost {
             // SAFETY: SYS_READ writes at most `buf.len()` bytes into `buf`, which is
             // exclusively borrowed for the call.
             #[allow(unsafe_code)]
-            let not_read =
-                unsafe { cortex_m_semihosting::syscall!(READ, self.0, buf.as_mut_ptr(), buf.len()) };
+            let not_read = unsafe {
+                cortex_m_semihosting::syscall!(READ, self.0, buf.as_mut_ptr(), buf.len())
+            };
             not_read == 0
         }
 

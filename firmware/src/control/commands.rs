@@ -110,7 +110,11 @@ mod tests {
             9,
             Command {
                 wings: WingMask::BOTH,
-                kind: CommandKind::SetDsa { mu: 100.0, r3_per_s: 50.0, kappa: 0.4 },
+                kind: CommandKind::SetDsa {
+                    mu: 100.0,
+                    r3_per_s: 50.0,
+                    kappa: 0.4,
+                },
             },
         );
         assert_eq!(apply(&mut w, &mut log, &f), Outcome::Applied);
@@ -123,7 +127,9 @@ mod tests {
             10,
             Command {
                 wings: WingMask::LEFT,
-                kind: CommandKind::SetMode { mode: ControllerMode::Off },
+                kind: CommandKind::SetMode {
+                    mode: ControllerMode::Off,
+                },
             },
         );
         assert_eq!(apply(&mut w, &mut log, &f), Outcome::Applied);
@@ -141,7 +147,11 @@ mod tests {
             1,
             Command {
                 wings: WingMask::BOTH,
-                kind: CommandKind::SetDsa { mu: 100.0, r3_per_s: 50.0, kappa: 1.5 },
+                kind: CommandKind::SetDsa {
+                    mu: 100.0,
+                    r3_per_s: 50.0,
+                    kappa: 1.5,
+                },
             },
         );
         assert_eq!(apply(&mut w, &mut log, &f), Outcome::Rejected);

@@ -52,7 +52,7 @@ impl PwmTiming {
         }
         let mut div = ticks_total.div_ceil(65_536).max(1);
         while div <= 65_536 {
-            if ticks_total % div == 0 {
+            if ticks_total.is_multiple_of(div) {
                 let period = ticks_total / div;
                 let counter_hz = timer_clock_hz / div;
                 return Ok(Self {
@@ -262,7 +262,10 @@ impl Schedule {
             }
         }
         if !s.has_tick_event() {
-            s.push(last_allowed.max(s.last().map_or(0, |p| p + gap)), EventKind::SupplyOnly);
+            s.push(
+                last_allowed.max(s.last().map_or(0, |p| p + gap)),
+                EventKind::SupplyOnly,
+            );
         }
         s
     }
@@ -325,8 +328,14 @@ mod tests {
         assert_eq!(t.period_s(), 5e-4);
         let t = PwmTiming::new(170_000_000, 20_000).unwrap();
         assert_eq!((t.psc, t.arr), (0, 8_499));
-        assert_eq!(PwmTiming::new(170_000_000, 25_000), Err(TimingError::PwmOutOfRange));
-        assert_eq!(PwmTiming::new(170_000_000, 3_001), Err(TimingError::NotExact));
+        assert_eq!(
+            PwmTiming::new(170_000_000, 25_000),
+            Err(TimingError::PwmOutOfRange)
+        );
+        assert_eq!(
+            PwmTiming::new(170_000_000, 3_001),
+            Err(TimingError::NotExact)
+        );
     }
 
     #[test]
@@ -343,27 +352,56 @@ mod tests {
     fn commands_map_to_tb9051_inputs() {
         let t = PwmTiming::new(170_000_000, 2_000).unwrap();
         let fwd = BridgeSetting::from_command(
-            &BridgeCommand::Drive { direction: Direction::Forward, duty: 0.5 },
+            &BridgeCommand::Drive {
+                direction: Direction::Forward,
+                duty: 0.5,
+            },
             &t,
         );
-        assert_eq!(fwd, BridgeSetting { en_ticks: 21_250, pwm1_high: true, pwm2_high: false });
+        assert_eq!(
+            fwd,
+            BridgeSetting {
+                en_ticks: 21_250,
+                pwm1_high: true,
+                pwm2_high: false
+            }
+        );
         let rev = BridgeSetting::from_command(
-            &BridgeCommand::Drive { direction: Direction::Reverse, duty: 0.5 },
+            &BridgeCommand::Drive {
+                direction: Direction::Reverse,
+                duty: 0.5,
+            },
             &t,
         );
         assert!(!rev.pwm1_high && rev.pwm2_high);
         let brake = BridgeSetting::from_command(&BridgeCommand::Brake, &t);
         assert_eq!(brake.en_ticks, t.period_ticks());
         assert!(!brake.pwm1_high && !brake.pwm2_high);
-        assert_eq!(BridgeSetting::from_command(&BridgeCommand::Coast, &t), BridgeSetting::COAST);
+        assert_eq!(
+            BridgeSetting::from_command(&BridgeCommand::Coast, &t),
+            BridgeSetting::COAST
+        );
     }
 
     #[test]
     fn schedule_has_diag_then_samples_in_coast() {
         let t = PwmTiming::new(170_000_000, 2_000).unwrap();
-        let set = BridgeSetting { en_ticks: 21_250, pwm1_high: true, pwm2_high: false };
-        let plan = SamplePlan { first_offset_s: 300e-6, spacing_s: 10e-6, count: 3 };
-        let s = Schedule::build(&set, &plan, &t, &TickLimits::new(&ScheduleLimits::default(), &t));
+        let set = BridgeSetting {
+            en_ticks: 21_250,
+            pwm1_high: true,
+            pwm2_high: false,
+        };
+        let plan = SamplePlan {
+            first_offset_s: 300e-6,
+            spacing_s: 10e-6,
+            count: 3,
+        };
+        let s = Schedule::build(
+            &set,
+            &plan,
+            &t,
+            &TickLimits::new(&ScheduleLimits::default(), &t),
+        );
         assert_eq!(s.len(), 4);
         assert_eq!(s.get(0), Some((10_625, EventKind::DiagCheck)));
         assert_eq!(s.get(1), Some((25_500, EventKind::Sample(0))));
@@ -374,16 +412,38 @@ mod tests {
     #[test]
     fn schedule_without_window_still_ticks() {
         let t = PwmTiming::new(170_000_000, 2_000).unwrap();
-        let plan = SamplePlan { first_offset_s: 0.0, spacing_s: 0.0, count: 0 };
+        let plan = SamplePlan {
+            first_offset_s: 0.0,
+            spacing_s: 0.0,
+            count: 0,
+        };
         let brake = BridgeSetting::from_command(&BridgeCommand::Brake, &t);
-        let s = Schedule::build(&brake, &plan, &t, &TickLimits::new(&ScheduleLimits::default(), &t));
+        let s = Schedule::build(
+            &brake,
+            &plan,
+            &t,
+            &TickLimits::new(&ScheduleLimits::default(), &t),
+        );
         assert_eq!(s.len(), 2);
         assert_eq!(s.get(1).unwrap().1, EventKind::SupplyOnly);
         assert!(s.get(1).unwrap().0 < t.period_ticks());
         // Samples inside the drive window are never taken.
-        let set = BridgeSetting { en_ticks: 30_000, pwm1_high: true, pwm2_high: false };
-        let plan = SamplePlan { first_offset_s: 100e-6, spacing_s: 10e-6, count: 2 };
-        let s = Schedule::build(&set, &plan, &t, &TickLimits::new(&ScheduleLimits::default(), &t));
+        let set = BridgeSetting {
+            en_ticks: 30_000,
+            pwm1_high: true,
+            pwm2_high: false,
+        };
+        let plan = SamplePlan {
+            first_offset_s: 100e-6,
+            spacing_s: 10e-6,
+            count: 2,
+        };
+        let s = Schedule::build(
+            &set,
+            &plan,
+            &t,
+            &TickLimits::new(&ScheduleLimits::default(), &t),
+        );
         assert_eq!(s.sample_count(), 0);
     }
 }

@@ -186,6 +186,8 @@ impl Wing {
 }
 
 /// A validated change, ready to commit.
+// Lives for one command on the stack; boxing is not an option without an allocator.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Change {
     /// Switch mode.

@@ -31,7 +31,8 @@ pub fn setup(adc: &Adc, channels: &[u8], jextsel: u32) {
     // CR resets with DEEPPWD set: leave deep power-down, then start the regulator
     // (both writes keep DEEPPWD clear).
     adc.cr().write(|w| w.deeppwd().clear_bit());
-    adc.cr().write(|w| w.deeppwd().clear_bit().advregen().set_bit());
+    adc.cr()
+        .write(|w| w.deeppwd().clear_bit().advregen().set_bit());
     cortex_m::asm::delay(REGULATOR_STARTUP_CYCLES);
     // Single-ended calibration.
     adc.cr().modify(|_, w| w.adcaldif().clear_bit());
@@ -57,9 +58,7 @@ pub fn setup(adc: &Adc, channels: &[u8], jextsel: u32) {
         }
         w
     });
-    let mut jsqr = ((channels.len().clamp(1, 4) - 1) as u32)
-        | (jextsel & 0x1F) << 2
-        | 0b01 << 7; // JEXTEN: rising edge
+    let mut jsqr = ((channels.len().clamp(1, 4) - 1) as u32) | (jextsel & 0x1F) << 2 | 0b01 << 7; // JEXTEN: rising edge
     for (i, ch) in channels.iter().take(4).enumerate() {
         jsqr |= u32::from(*ch & 0x1F) << (9 + 6 * i);
     }

@@ -19,8 +19,12 @@ pub const BAUD: u32 = 2_000_000;
 pub fn setup_usart(usart: &Usart, pclk_hz: u32) {
     usart.cr1().write(|w| w.ue().clear_bit());
     usart.brr().write(|w| w.brr().set((pclk_hz / BAUD) as u16));
-    usart.cr3().write(|w| w.dmat().set_bit().dmar().set_bit().ovrdis().set_bit());
-    usart.cr1().write(|w| w.ue().set_bit().te().set_bit().re().set_bit());
+    usart
+        .cr3()
+        .write(|w| w.dmat().set_bit().dmar().set_bit().ovrdis().set_bit());
+    usart
+        .cr1()
+        .write(|w| w.ue().set_bit().te().set_bit().re().set_bit());
 }
 
 /// Circular receive buffer length (bytes).
@@ -51,12 +55,23 @@ impl Link {
         // SAFETY (both): request IDs 26/27 are USART2_RX/TX in RM0440's DMAMUX table; the
         // field has no enumerated values in the PAC.
         #[allow(unsafe_code)]
-        mux.ccr(0).write(|w| unsafe { w.dmareq_id().bits(DMAMUX_USART2_TX) });
+        mux.ccr(0)
+            .write(|w| unsafe { w.dmareq_id().bits(DMAMUX_USART2_TX) });
         #[allow(unsafe_code)]
-        mux.ccr(1).write(|w| unsafe { w.dmareq_id().bits(DMAMUX_USART2_RX) });
+        mux.ccr(1)
+            .write(|w| unsafe { w.dmareq_id().bits(DMAMUX_USART2_RX) });
 
         let tx = dma.ch(0);
-        tx.cr().write(|w| w.dir().from_memory().minc().set_bit().psize().bits8().msize().bits8());
+        tx.cr().write(|w| {
+            w.dir()
+                .from_memory()
+                .minc()
+                .set_bit()
+                .psize()
+                .bits8()
+                .msize()
+                .bits8()
+        });
         // SAFETY: the USART2 TDR address, a valid peripheral target for the channel.
         #[allow(unsafe_code)]
         tx.par().write(|w| unsafe { w.pa().bits(tdr) });
@@ -67,7 +82,8 @@ impl Link {
         #[allow(unsafe_code)]
         {
             rx.par().write(|w| unsafe { w.pa().bits(rdr) });
-            rx.mar().write(|w| unsafe { w.ma().bits(rx_buf.as_ptr() as u32) });
+            rx.mar()
+                .write(|w| unsafe { w.ma().bits(rx_buf.as_ptr() as u32) });
         }
         rx.ndtr().write(|w| w.ndt().set(RX_LEN as u16));
         rx.cr().write(|w| {
@@ -100,7 +116,8 @@ impl Link {
         core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
         // SAFETY: `tx_buf` is `'static` and not written again until the channel is idle.
         #[allow(unsafe_code)]
-        ch.mar().write(|w| unsafe { w.ma().bits(self.tx_buf.as_ptr() as u32) });
+        ch.mar()
+            .write(|w| unsafe { w.ma().bits(self.tx_buf.as_ptr() as u32) });
         ch.ndtr().write(|w| w.ndt().set(n as u16));
         ch.cr().modify(|_, w| w.en().set_bit());
     }

@@ -37,9 +37,7 @@ use dsa_firmware::control::{boot_wing, report};
 use dsa_telemetry::{encode_into, Decoder, FaultFlags, Frame, Message, Sample, Wing as WingId};
 use stm32g4xx_hal::gpio::{GpioExt, Input, Output, PinState, PushPull, PB12, PB13, PB14, PB15};
 use stm32g4xx_hal::pwr::{PwrExt, VoltageScale};
-use stm32g4xx_hal::rcc::{
-    Config, Enable, PllConfig, PllMDiv, PllNMul, PllRDiv, PllSrc, RccExt,
-};
+use stm32g4xx_hal::rcc::{Config, Enable, PllConfig, PllMDiv, PllNMul, PllRDiv, PllSrc, RccExt};
 use stm32g4xx_hal::stm32::{self, interrupt, Interrupt, ADC1, ADC2, TIM1, TIM8};
 
 /// PWM frequency (Hz). Any whole divisor of 170 MHz in 500..=20 000 works; the controller
@@ -245,7 +243,7 @@ impl Shared {
         if overrun {
             faults.insert(FaultFlags::TELEMETRY_OVERRUN);
         }
-        let sample = (rt.period % TELEMETRY_DECIMATION == 0).then(|| {
+        let sample = rt.period.is_multiple_of(TELEMETRY_DECIMATION).then(|| {
             let mut s = report::telemetry_sample(
                 if w == 0 { WingId::Left } else { WingId::Right },
                 rt.period,
@@ -352,7 +350,12 @@ fn main() -> ! {
     TIM8::enable(&mut rcc);
     let first = |rt: &WingRt| rt.schedule.get(0).map_or(0, |(t, _)| t);
     bridge::setup(&dp.TIM1, &timing, bridge::Outputs::Main, first(&rts[0]));
-    bridge::setup(&dp.TIM8, &timing, bridge::Outputs::Complementary, first(&rts[1]));
+    bridge::setup(
+        &dp.TIM8,
+        &timing,
+        bridge::Outputs::Complementary,
+        first(&rts[1]),
+    );
 
     stm32::ADC12_COMMON::enable(&mut rcc);
     adc::setup_common(&dp.ADC12_COMMON);
@@ -371,8 +374,8 @@ fn main() -> ! {
     let tx_buf = cortex_m::singleton!(: [u8; dsa_telemetry::MAX_FRAME_LEN * 2] =
         [0; dsa_telemetry::MAX_FRAME_LEN * 2])
     .unwrap_or_else(|| halt());
-    let rx_buf = cortex_m::singleton!(: [u8; link::RX_LEN] = [0; link::RX_LEN])
-        .unwrap_or_else(|| halt());
+    let rx_buf =
+        cortex_m::singleton!(: [u8; link::RX_LEN] = [0; link::RX_LEN]).unwrap_or_else(|| halt());
     let mut link = link::Link::new(dp.DMA1, &dp.DMAMUX, tdr, rdr, tx_buf, rx_buf);
 
     let tim1 = dp.TIM1;
