@@ -5,7 +5,7 @@
 //!   the per-period ADC trigger schedule built from dsa-core's `SamplePlan`.
 //! - [`wing`]: one wing's period: `Controller::tick`, fault logic, next compare values;
 //!   applying telemetry commands all-or-nothing.
-//! - [`guard`]: latched board faults (DIAG, watchdog reset).
+//! - [`guard`]: latched board faults (DIAG, stall, watchdog reset) and the stall guard.
 //! - [`commands`]: telemetry commands applied all-or-nothing to the wings they name.
 //! - [`adc`]: ADC counts → volts through the resistor dividers.
 //! - [`report`]: packing a period into a telemetry `Sample` and a QEMU output record.
@@ -17,7 +17,7 @@ pub mod report;
 pub mod timing;
 pub mod wing;
 
-use dsa_core::controller::{ControllerConfig, Mode, StallGuardConfig};
+use dsa_core::controller::{ControllerConfig, Mode};
 use dsa_core::ConfigError;
 
 use timing::{PwmTiming, ScheduleLimits};
@@ -40,26 +40,20 @@ pub enum SetupError {
 pub fn boot_wing(pwm_hz: u32, mode: Mode) -> Result<Wing, SetupError> {
     let timing = PwmTiming::new(TIMER_CLOCK_HZ, pwm_hz).map_err(SetupError::Timing)?;
     let cfg = default_config(timing.pwm_hz()).map_err(SetupError::Config)?;
-    let mut w = Wing::new(cfg, timing, ScheduleLimits::default());
+    let mut w = Wing::new(
+        cfg,
+        timing,
+        ScheduleLimits::default(),
+        guard::StallConfig::default(),
+    );
     w.set_mode(mode);
     Ok(w)
 }
 
-/// Stall guard of the firmware: 0.25 s of `|duty| ≥ 0.2` with `|ω̂| < 5 rad/s` coasts the
-/// wing (0.25 s is more than five flapping half-cycles at 22 Hz, where the speed crosses
-/// zero while the drive peaks; 5 rad/s is ≈ 0.08 V of back-EMF).
-pub const STALL: StallGuardConfig = StallGuardConfig {
-    timeout_s: 0.25,
-    omega_min_rad_s: 5.0,
-    duty_min: 0.2,
-};
-
 /// The controller configuration the firmware boots with: dsa-core's defaults (the paper's
 /// nominal point: μ = 125, r3 = 60 s⁻¹, κ = 0.5, synchronised estimator, Ke = 0.0157) at
-/// `pwm_hz`, with the stall guard on.
+/// `pwm_hz`. The core's own stall guard stays off; the firmware's ([`guard::StallGuard`]
+/// with [`guard::StallConfig::default`]) is used instead.
 pub fn default_config(pwm_hz: f32) -> Result<ControllerConfig, ConfigError> {
-    ControllerConfig::builder()
-        .pwm_hz(pwm_hz)
-        .stall(STALL)
-        .try_build()
+    ControllerConfig::builder().pwm_hz(pwm_hz).try_build()
 }

@@ -7,7 +7,7 @@ use dsa_core::estimator::TerminalSample;
 use dsa_core::mapper::{BridgeCommand, Direction};
 use dsa_telemetry::{BridgeMode, CommandKind, ControllerMode, FaultFlags};
 
-use super::guard::FaultLatch;
+use super::guard::{FaultLatch, StallConfig, StallGuard};
 use super::timing::{BridgeSetting, PwmTiming, Schedule, ScheduleLimits, TickLimits};
 
 /// The inputs of one period, as the board measured them.
@@ -50,16 +50,27 @@ pub struct Wing {
     timing: PwmTiming,
     limits: TickLimits,
     latch: FaultLatch,
+    stall_cfg: StallConfig,
+    stall: StallGuard,
+    period_s: f32,
 }
 
 impl Wing {
     /// A wing in `Mode::Off` (coast). `timing` must give the same period as `cfg`.
-    pub fn new(cfg: ControllerConfig, timing: PwmTiming, limits: ScheduleLimits) -> Self {
+    pub fn new(
+        cfg: ControllerConfig,
+        timing: PwmTiming,
+        limits: ScheduleLimits,
+        stall: StallConfig,
+    ) -> Self {
         Self {
             controller: Controller::new(cfg),
             timing,
             limits: TickLimits::new(&limits, &timing),
             latch: FaultLatch::default(),
+            stall_cfg: stall,
+            stall: StallGuard::default(),
+            period_s: cfg.period_s(),
         }
     }
 
@@ -78,6 +89,7 @@ impl Wing {
     pub fn set_mode(&mut self, mode: Mode) {
         self.controller.set_mode(mode);
         self.latch.clear();
+        self.stall.reset();
     }
 
     /// Latched board faults.
@@ -111,6 +123,19 @@ impl Wing {
         });
         if input.diag_fault {
             self.latch.latch(FaultFlags::DRIVER_DIAG);
+        }
+        let drive = match tick.command {
+            BridgeCommand::Drive { .. } => tick.duty,
+            BridgeCommand::Coast | BridgeCommand::Brake => 0.0,
+        };
+        if self.stall.update(
+            &self.stall_cfg,
+            self.period_s,
+            drive,
+            tick.omega_est,
+            tick.omega_valid,
+        ) {
+            self.latch.latch(FaultFlags::STALL);
         }
         let mut faults = self.latch.flags();
         if let Some(f) = tick.fault {
@@ -175,8 +200,7 @@ impl Wing {
     }
 
     /// Applies a prepared change. A mode change keeps filter state and clears the latched
-    /// board faults and the controller's stall latch; a new configuration keeps filter
-    /// state and mode.
+    /// board faults (stall included); a new configuration keeps filter state and mode.
     pub fn commit(&mut self, change: Change) {
         match change {
             Change::Mode(m) => self.set_mode(m),
@@ -254,5 +278,100 @@ pub fn command_code(c: &BridgeCommand) -> u32 {
             ..
         } => 2,
         BridgeCommand::Brake => 3,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::boot_wing;
+
+    /// Differential back-EMF `e` (V) around 7.5 V, as many samples as planned.
+    fn feed(w: &mut Wing, e: f32, supply_v: f32, diag_fault: bool) -> PeriodOutput {
+        let n = usize::from(w.controller().last_output().next_plan.count).max(1);
+        let s = [TerminalSample {
+            v1: 7.5 + 0.5 * e,
+            v2: 7.5 - 0.5 * e,
+        }; 8];
+        w.period(&PeriodInput {
+            samples: &s[..n.min(8)],
+            supply_v,
+            diag_fault,
+        })
+    }
+
+    /// Runs the wing on a 22 Hz back-EMF until it drives; returns the output.
+    fn until_drive(w: &mut Wing) -> PeriodOutput {
+        for k in 0..2000 {
+            let t = k as f32 * 5e-4;
+            let e = 0.0157 * 1.19 * 138.2 * (138.2 * t).cos();
+            let o = feed(w, e, 15.0, false);
+            if matches!(o.command, BridgeCommand::Drive { .. }) {
+                return o;
+            }
+        }
+        panic!("never drove");
+    }
+
+    #[test]
+    fn diag_latches_coast_until_mode_command() {
+        let mut w = boot_wing(2000, Mode::Async).unwrap();
+        let o = until_drive(&mut w);
+        assert!(o.setting.en_ticks > 0 && o.faults.is_empty());
+        let o = feed(&mut w, 0.5, 15.0, true);
+        assert_eq!(o.command, BridgeCommand::Coast);
+        assert_eq!(o.setting, BridgeSetting::COAST);
+        assert!(o.faults.contains(FaultFlags::DRIVER_DIAG));
+        // Still latched with a healthy DIAG.
+        for _ in 0..100 {
+            assert_eq!(feed(&mut w, 0.5, 15.0, false).command, BridgeCommand::Coast);
+        }
+        w.commit(
+            w.prepare(&CommandKind::SetMode {
+                mode: ControllerMode::Async,
+            })
+            .unwrap(),
+        );
+        assert!(w.latched().is_empty());
+        until_drive(&mut w);
+    }
+
+    #[test]
+    fn supply_dip_coasts_and_recovers() {
+        let mut w = boot_wing(2000, Mode::Async).unwrap();
+        until_drive(&mut w);
+        let o = feed(&mut w, 0.5, 4.0, false);
+        assert_eq!(o.command, BridgeCommand::Coast);
+        assert!(o.faults.contains(FaultFlags::SUPPLY_OUT_OF_RANGE));
+        assert!(!w.latched().contains(FaultFlags::SUPPLY_OUT_OF_RANGE));
+        until_drive(&mut w);
+    }
+
+    #[test]
+    fn stall_guard_coasts_a_blocked_wing() {
+        let mut w = boot_wing(2000, Mode::Sync).unwrap();
+        // Sync drive at 0.7 with no back-EMF at all: blocked. 0.25 s = 500 periods.
+        let mut stalled_at = None;
+        for k in 0..2000 {
+            let o = feed(&mut w, 0.0, 15.0, false);
+            if o.faults.contains(FaultFlags::STALL) {
+                stalled_at = Some(k);
+                break;
+            }
+        }
+        let k = stalled_at.expect("stall guard never tripped");
+        assert!(k > 500, "tripped too early at {k}");
+        assert_eq!(feed(&mut w, 0.0, 15.0, false).command, BridgeCommand::Coast);
+    }
+
+    #[test]
+    fn watchdog_reset_latch_holds_coast() {
+        let mut w = boot_wing(2000, Mode::Async).unwrap();
+        w.latch_fault(FaultFlags::WATCHDOG_RESET);
+        for _ in 0..200 {
+            let o = feed(&mut w, 1.0, 15.0, false);
+            assert_eq!(o.command, BridgeCommand::Coast);
+            assert!(o.faults.contains(FaultFlags::WATCHDOG_RESET));
+        }
     }
 }
