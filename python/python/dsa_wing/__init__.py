@@ -1,0 +1,64 @@
+"""dsa_wing: the self-excited (dSA) flapping-wing simulator from Python.
+
+A thin layer over the Rust simulator ``dsa_sim`` (the same closed loop around the same
+``dsa-core`` controller as the ``dsa-sim`` command and the firmware), with numpy arrays
+out, sweeps in parallel with the GIL released, MCAP logs, and the paper's figures in
+:mod:`dsa_wing.figures`.
+
+>>> import dsa_wing
+>>> run = dsa_wing.simulate(dsa={"mu": 125, "r3_per_s": 60})
+>>> s = run.summary()
+>>> round(s["frequency_hz"]), s["converged"]          # doctest: +SKIP
+(22, True)
+
+Parameters are scenario keys with their units in the name (``wing.inertia_g_mm2``,
+``dsa.r3_per_s``, ...), given by section: ``simulate(wing={"inertia_g_mm2": 900})``.
+``default_robot()`` lists them all; ``key_specs()`` says what each accepts.
+"""
+
+from ._api import (
+    SECTIONS,
+    SweepResult,
+    default_robot,
+    eigenvalues,
+    load_scenario,
+    scenario,
+    simulate,
+    stability,
+    sweep,
+    threshold_curve,
+)
+from ._core import (
+    MCAP_TOPICS,
+    TRACE_FIELDS,
+    ParameterError,
+    Run,
+    Scenario,
+    UnknownKeyError,
+    __version__,
+    key_specs,
+)
+from ._mcap import RecordedRun, read_mcap
+
+__all__ = [
+    "MCAP_TOPICS",
+    "SECTIONS",
+    "TRACE_FIELDS",
+    "ParameterError",
+    "RecordedRun",
+    "Run",
+    "Scenario",
+    "SweepResult",
+    "UnknownKeyError",
+    "__version__",
+    "default_robot",
+    "eigenvalues",
+    "key_specs",
+    "load_scenario",
+    "read_mcap",
+    "scenario",
+    "simulate",
+    "stability",
+    "sweep",
+    "threshold_curve",
+]
