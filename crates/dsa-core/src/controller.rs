@@ -82,8 +82,11 @@ impl Fault {
     }
 }
 
-/// Stall guard: drive commanded (`|duty| ≥ duty_min`) while `|ω̂| < omega_min_rad_s` for
-/// longer than `timeout_s` latches [`Fault::Stall`]. `timeout_s = 0` disables it.
+/// Stall guard: drive commanded with no back-EMF for longer than `timeout_s` latches
+/// [`Fault::Stall`]. Periods that drive with `|duty| ≥ duty_min` while `|ω̂| <
+/// omega_min_rad_s` count up; any period with `|ω̂| ≥ omega_min_rad_s` (the wing moves)
+/// resets the count; other periods (low or no drive) leave it unchanged, so a blocked wing
+/// under a sine drive still trips. `timeout_s = 0` disables it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StallGuardConfig {
     /// Time (s) before a stall latches; 0 disables the guard.
@@ -527,8 +530,14 @@ impl Controller {
         }
         let u = self.cfg.dsa.mu() * tau_d;
 
-        // 3. Synchronous drive phase advances in every mode (its time base is the tick).
-        let sync_duty = self.sync.next(&self.cfg.sync, period);
+        // 3. Synchronous drive phase advances in every mode (its time base is the tick);
+        //    the sine is evaluated only when it is used.
+        let sync_duty = if self.mode == Mode::Sync {
+            self.sync.duty(&self.cfg.sync)
+        } else {
+            0.0
+        };
+        self.sync.advance(&self.cfg.sync, period);
 
         // 4. Supply check.
         let (lo, hi) = (self.cfg.supply_min_v, self.cfg.supply_max_v);
@@ -557,13 +566,13 @@ impl Controller {
         // 6. Stall guard.
         let sg = self.cfg.stall;
         if sg.timeout_s > 0.0 {
-            if driving
-                && command.signed_duty().abs() >= sg.duty_min
-                && self.omega_hold.abs() < sg.omega_min_rad_s
-            {
+            let moving = self.omega_hold.abs() >= sg.omega_min_rad_s;
+            if moving {
+                if !self.stall_latched {
+                    self.stall_periods = 0;
+                }
+            } else if driving && command.signed_duty().abs() >= sg.duty_min {
                 self.stall_periods = self.stall_periods.saturating_add(1);
-            } else if !self.stall_latched {
-                self.stall_periods = 0;
             }
             if self.stall_periods as f32 * period >= sg.timeout_s {
                 self.stall_latched = true;
@@ -767,6 +776,39 @@ mod tests {
         }
         c.set_mode(Mode::Sync);
         assert_eq!(c.tick(&i).fault, None);
+
+        // A blocked wing under a 22 Hz sine drive: the duty passes through zero every
+        // half cycle, but low-drive periods do not reset the count, so it still trips.
+        let cfg = cfg
+            .to_builder()
+            .sync(SyncDriveConfig {
+                amplitude: 0.7,
+                frequency_hz: 22.0,
+                phase_rad: 0.0,
+            })
+            .stall(StallGuardConfig {
+                timeout_s: 0.05,
+                ..cfg.stall().to_owned()
+            })
+            .try_build()
+            .unwrap();
+        let mut c = Controller::new(cfg);
+        c.set_mode(Mode::Sync);
+        let tripped = (0..400).any(|_| c.tick(&i).fault == Some(Fault::Stall));
+        assert!(tripped);
+        // The same drive on a moving wing (10 rad/s of back-EMF) never trips.
+        let moving = [TerminalSample { v1: 0.157, v2: 0.0 }];
+        let mut c = Controller::new(cfg);
+        c.set_mode(Mode::Sync);
+        let tripped = (0..400).any(|_| {
+            c.tick(&TickInput {
+                sync_samples: &moving,
+                supply_v: 15.0,
+            })
+            .fault
+                == Some(Fault::Stall)
+        });
+        assert!(!tripped);
     }
 
     // Free-running: PWM-on samples (15 V) are dropped, the period's valid samples are

@@ -299,13 +299,14 @@ impl DsaParams {
         }
     }
 
-    /// The numerator `b0` (s⁻²) of `G(s) = −b0 / (s² + α2 s + α3)`.
+    /// The numerator `b0` of `G(s) = −b0 / (s² + α2 s + α3)`, in `f64`: `κ r3²` (raw) or
+    /// the inverse of the peak of the impulse response of `1/((s+r3)(s+κr3))` (peak
+    /// normalised), evaluated from its definition at `t0`.
     #[must_use]
     pub fn numerator_gain(&self) -> f64 {
         match self.numerator {
             Numerator::Raw => self.alpha3(),
             Numerator::PeakNormalized => {
-                // Impulse response of 1/((s+p1)(s+p2)) peaks at t0 with this value.
                 let t0 = self.peak_time_s();
                 let (p1, p2) = self.poles();
                 let peak = if near_double_pole(self.kappa) {
@@ -365,59 +366,76 @@ impl DsaParams {
 
     /// The biquad for this parameter set (without μ: its output is `τ_D`).
     ///
+    /// Computed in `f32` with cancellation-free forms, so the firmware needs no
+    /// double-precision library and every host computes the same bits:
+    ///
+    /// - ZOH of `1/((s+a)(s+b))`, with `x = aT`, `y = bT`, `g(x) = (1 − e^{−x})/x`:
+    ///   `n1 = −T²·(g(y) − g(x))/(y − x)` (a divided difference of `g`; its derivative at
+    ///   the midpoint when `|y − x| < 0.01`, which also covers the double pole κ = 1),
+    ///   `n2 = T² g(x) g(y) − n1` (from `n1 + n2 = (1−e^{−x})(1−e^{−y})/(ab)`, the DC gain),
+    ///   `a1 = −(e^{−x} + e^{−y})`, `a2 = e^{−x} e^{−y}`, all times `−b0`.
+    /// - Bilinear: `s = c (1 − z⁻¹)/(1 + z⁻¹)`, `c = ω_p / tan(ω_p T / 2)`.
+    ///
     /// ```
     /// use dsa_core::dsa::{DsaParams, Numerator};
     /// let p = DsaParams::builder().numerator(Numerator::Raw).try_build().unwrap();
     /// let q = p.design();
     /// // Raw form: unit DC gain from velocity to −τ_D.
-    /// assert!((q.dc_gain() + 1.0).abs() < 1e-4);
+    /// assert!((q.dc_gain() + 1.0).abs() < 1e-3);
     /// assert!(q.is_stable());
     /// ```
     #[must_use]
     pub fn design(&self) -> Biquad {
-        let t = f64::from(self.sample_period_s);
-        let b0 = self.numerator_gain();
-        let (p1, p2) = self.poles();
+        let t = self.sample_period_s;
+        let b0 = self.numerator_gain_f32();
+        let p1 = self.r3_per_s;
+        let p2 = self.kappa * p1;
         match self.discretization {
             Discretization::ZeroOrderHold => {
-                if near_double_pole(self.kappa) {
-                    // G(s)/s = −b0/(s (s+p)²) = A/s + B/(s+p) + C/(s+p)²
-                    let p = p1;
-                    let e = libm::exp(-p * t);
-                    let a = -b0 / (p * p);
-                    let c = b0 / p;
-                    let n1 = a * (1.0 - e) + c * t * e;
-                    let n2 = a * e * (e - 1.0) - c * t * e;
-                    Biquad::from_f64([0.0, n1, n2, -2.0 * e, e * e])
+                let (x, y) = (p1 * t, p2 * t);
+                let d1 = if (y - x).abs() < 1e-2 {
+                    g_prime(0.5 * (x + y))
                 } else {
-                    // G(s)/s = −b0/(s (s+p1)(s+p2)) = A/s + B/(s+p1) + C/(s+p2)
-                    let a = -b0 / (p1 * p2);
-                    let b = -b0 / (p1 * (p1 - p2));
-                    let c = -b0 / (p2 * (p2 - p1));
-                    let e1 = libm::exp(-p1 * t);
-                    let e2 = libm::exp(-p2 * t);
-                    let n1 = a * (1.0 - e1 - e2) - b * e2 - c * e1;
-                    let n2 = a * e1 * e2 + b * e2 + c * e1;
-                    Biquad::from_f64([0.0, n1, n2, -(e1 + e2), e1 * e2])
+                    (g(y) - g(x)) / (y - x)
+                };
+                let n1 = -t * t * d1;
+                let n2 = t * t * g(x) * g(y) - n1;
+                let (ex, ey) = (libm::expf(-x), libm::expf(-y));
+                Biquad {
+                    b0: 0.0,
+                    b1: -b0 * n1,
+                    b2: -b0 * n2,
+                    a1: -(ex + ey),
+                    a2: ex * ey,
                 }
             }
             Discretization::Bilinear { prewarp_hz } => {
                 let wp = match prewarp_hz {
-                    Some(f) => 2.0 * core::f64::consts::PI * f64::from(f),
-                    None => libm::sqrt(p1 * p2),
+                    Some(f) => core::f32::consts::TAU * f,
+                    None => libm::sqrtf(p1 * p2),
                 };
-                let c = wp / libm::tan(wp * t / 2.0);
-                let (a2c, a3) = (self.alpha2() * c, self.alpha3());
+                let c = wp / libm::tanf(0.5 * wp * t);
+                let (a2c, a3) = ((p1 + p2) * c, p1 * p2);
                 let a0 = c * c + a2c + a3;
                 let k = -b0 / a0;
-                Biquad::from_f64([
-                    k,
-                    2.0 * k,
-                    k,
-                    (2.0 * a3 - 2.0 * c * c) / a0,
-                    (c * c - a2c + a3) / a0,
-                ])
+                Biquad {
+                    b0: k,
+                    b1: 2.0 * k,
+                    b2: k,
+                    a1: (2.0 * a3 - 2.0 * c * c) / a0,
+                    a2: (c * c - a2c + a3) / a0,
+                }
             }
+        }
+    }
+
+    /// `b0` in `f32`, cancellation-free: raw `κ r3²`; peak-normalised
+    /// `r3·κ^{−κ/(1−κ)} = r3·exp(κ·ln(1+u)/u)`, `u = κ − 1` (→ `e·r3` at κ = 1).
+    fn numerator_gain_f32(&self) -> f32 {
+        let (r3, kappa) = (self.r3_per_s, self.kappa);
+        match self.numerator {
+            Numerator::Raw => kappa * r3 * r3,
+            Numerator::PeakNormalized => r3 * libm::expf(kappa * log1p_over_x(kappa - 1.0)),
         }
     }
 
@@ -433,6 +451,35 @@ impl DsaParams {
 
 fn near_double_pole(kappa: f32) -> bool {
     (kappa - 1.0).abs() < 1e-4
+}
+
+/// `ln(1+u)/u`, → 1 at u = 0.
+fn log1p_over_x(u: f32) -> f32 {
+    if u.abs() < 1e-4 {
+        1.0 - 0.5 * u
+    } else {
+        libm::log1pf(u) / u
+    }
+}
+
+/// `g(x) = (1 − e^{−x})/x`, → 1 at x = 0.
+fn g(x: f32) -> f32 {
+    if x < 1e-4 {
+        1.0 - 0.5 * x
+    } else {
+        -libm::expm1f(-x) / x
+    }
+}
+
+/// `g'(x) = −(1 − e^{−x} − x e^{−x})/x²`; its Taylor series `−1/2 + x/3 − x²/8 + x³/30`
+/// below 0.05 (truncation error < x⁴/144 ≈ 5e-8).
+fn g_prime(x: f32) -> f32 {
+    if x < 0.05 {
+        -0.5 + x * (1.0 / 3.0 - x * (0.125 - x / 30.0))
+    } else {
+        let e = libm::expf(-x);
+        (-libm::expm1f(-x) - x * e) / -(x * x)
+    }
 }
 
 #[cfg(test)]
@@ -603,6 +650,66 @@ mod tests {
                 (t_peak - t0).abs() < 2.0 * t + 0.01 * t0,
                 "{t_peak} vs {t0}"
             );
+        }
+    }
+
+    /// Independent reference: the ZOH equivalent by partial fractions of G(s)/s in f64,
+    /// `(1 − z⁻¹) Z{A/s + B/(s+p1) + C/(s+p2)}`.
+    fn zoh_reference_f64(p: &DsaParams) -> [f64; 5] {
+        let t = f64::from(p.sample_period_s());
+        let b0 = p.numerator_gain();
+        let (p1, p2) = (f64::from(p.r3_per_s()), f64::from(p.kappa() * p.r3_per_s()));
+        let a = -b0 / (p1 * p2);
+        let b = -b0 / (p1 * (p1 - p2));
+        let c = -b0 / (p2 * (p2 - p1));
+        let (e1, e2) = (libm::exp(-p1 * t), libm::exp(-p2 * t));
+        [
+            0.0,
+            a * (1.0 - e1 - e2) - b * e2 - c * e1,
+            a * e1 * e2 + b * e2 + c * e1,
+            -(e1 + e2),
+            e1 * e2,
+        ]
+    }
+
+    // The f32 cancellation-free design agrees with the f64 partial-fraction design: the
+    // numerator within 2e-5 relative (the f32 divided difference loses ≈ log2(2/(|y−x|))
+    // bits), the denominator within 2 ulp of 2 (4.8e-7). Cases away from the double pole,
+    // where the f64 partial fractions are themselves accurate.
+    #[test]
+    fn f32_design_matches_f64_partial_fractions() {
+        for (r3, kappa, fs) in [
+            (60.0f32, 0.5f32, 2000.0f32),
+            (20.0, 0.2, 2000.0),
+            (150.0, 0.3, 2000.0),
+            (60.0, 3.0, 5000.0),
+            (300.0, 0.05, 10_000.0),
+        ] {
+            let p = DsaParams::builder()
+                .r3_per_s(r3)
+                .kappa(kappa)
+                .sample_period_s(1.0 / fs)
+                .try_build()
+                .unwrap();
+            let q = p.design();
+            let r = zoh_reference_f64(&p);
+            let rel = |x: f32, y: f64| (f64::from(x) - y).abs() / y.abs();
+            assert!(
+                rel(q.b1, r[1]) < 2e-5,
+                "{r3} {kappa}: b1 {} vs {}",
+                q.b1,
+                r[1]
+            );
+            assert!(
+                rel(q.b2, r[2]) < 2e-5,
+                "{r3} {kappa}: b2 {} vs {}",
+                q.b2,
+                r[2]
+            );
+            assert!((f64::from(q.a1) - r[3]).abs() < 4.8e-7);
+            assert!((f64::from(q.a2) - r[4]).abs() < 4.8e-7);
+            // b0 in f32 equals the f64 definition.
+            assert!((f64::from(p.numerator_gain_f32()) / p.numerator_gain() - 1.0).abs() < 1e-6);
         }
     }
 

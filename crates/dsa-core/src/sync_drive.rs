@@ -75,7 +75,19 @@ impl SyncDriveState {
     /// assert!((s.next(&cfg, 5e-4) - 0.5).abs() < 1e-6);
     /// ```
     pub fn next(&mut self, cfg: &SyncDriveConfig, period_s: f32) -> f32 {
-        let d = cfg.amplitude * libm::sinf(self.phase + cfg.phase_rad);
+        let d = self.duty(cfg);
+        self.advance(cfg, period_s);
+        d
+    }
+
+    /// The duty `A·sin(phase + phase_rad)` at the current phase.
+    #[must_use]
+    pub fn duty(&self, cfg: &SyncDriveConfig) -> f32 {
+        cfg.amplitude * libm::sinf(self.phase + cfg.phase_rad)
+    }
+
+    /// Advances the phase by one period without evaluating the sine.
+    pub fn advance(&mut self, cfg: &SyncDriveConfig, period_s: f32) {
         let mut p = self.phase + TAU * cfg.frequency_hz * period_s;
         // Bounded: one subtraction for f·T ≤ 1, else libm's remainder.
         if p >= TAU {
@@ -85,7 +97,6 @@ impl SyncDriveState {
             }
         }
         self.phase = if p.is_finite() { p } else { 0.0 };
-        d
     }
 }
 
