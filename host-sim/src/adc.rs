@@ -56,6 +56,8 @@ pub struct AdcParams {
 pub struct Adc {
     p: AdcParams,
     lsb: f64,
+    inv_lsb: f64,
+    inv_ratio: f64,
     max_code: f64,
     noise: Option<Normal<f64>>,
     rng: ChaCha8Rng,
@@ -69,6 +71,8 @@ impl Adc {
         Adc {
             p,
             lsb: p.vref_v / full,
+            inv_lsb: full / p.vref_v,
+            inv_ratio: 1.0 / p.divider_ratio,
             max_code: full - 1.0,
             noise: if p.noise_rms_v > 0.0 {
                 Normal::new(0.0, p.noise_rms_v).ok()
@@ -93,14 +97,14 @@ impl Adc {
         if let Some(n) = &self.noise {
             pin += n.sample(&mut self.rng);
         }
-        (pin / self.lsb).floor().clamp(0.0, self.max_code) as u32
+        (pin * self.inv_lsb).floor().clamp(0.0, self.max_code) as u32
     }
 
     /// Terminal voltage the MCU reconstructs from a code (undoing the divider).
     #[must_use]
     pub fn to_volts(&self, code: u32) -> f64 {
         let vr = self.p.divider_reference_v;
-        vr + ((f64::from(code) + 0.5) * self.lsb - vr) / self.p.divider_ratio
+        vr + ((f64::from(code) + 0.5) * self.lsb - vr) * self.inv_ratio
     }
 
     /// Samples a terminal: conversion and reconstruction (V).

@@ -241,11 +241,30 @@ impl RlStep {
     /// `(∫₀ʰ i dt, ∫₀ʰ i² dt)`.
     #[must_use]
     pub fn integrals(&self, h: f64) -> (f64, f64) {
+        let em1 = (-0.5 * h / self.tau).exp_m1();
+        self.integrals_with(h, em1)
+    }
+
+    /// [`RlStep::integrals`] and the currents at `0, h/2, h` (the RK4 stage times), with a
+    /// single exponential.
+    #[must_use]
+    pub fn step_values(&self, h: f64) -> ((f64, f64), [f64; 3]) {
+        let em1 = (-0.5 * h / self.tau).exp_m1(); // e^{−h/2τ} − 1
+        let e_half = 1.0 + em1;
+        let currents = [
+            self.a + self.c,
+            self.a + 0.5 * self.b * h + self.c * e_half,
+            self.a + self.b * h + self.c * e_half * e_half,
+        ];
+        (self.integrals_with(h, em1), currents)
+    }
+
+    fn integrals_with(&self, h: f64, em1_half: f64) -> (f64, f64) {
         let (a, b, c, tau) = (self.a, self.b, self.c, self.tau);
-        let x = h / tau;
-        let one_m_e = -(-x).exp_m1(); // 1 − e^{−h/τ}
+        let e_half = 1.0 + em1_half;
+        let one_m_e = -em1_half * (1.0 + e_half); // 1 − e^{−h/τ}, accurate for small h/τ
         let e = 1.0 - one_m_e;
-        let one_m_e2 = -(-2.0 * x).exp_m1();
+        let one_m_e2 = one_m_e * (1.0 + e); // 1 − e^{−2h/τ}
         let int_i = a * h + 0.5 * b * h * h + c * tau * one_m_e;
         let poly2 = a * a * h + a * b * h * h + b * b * h * h * h / 3.0;
         let cross = a * tau * one_m_e + b * (tau * tau * one_m_e - tau * h * e);

@@ -196,9 +196,9 @@ pub const KEYS: &[KeySpec] = &[
     ),
     k(
         "sim.switching_step_us",
-        real(0.5, 100.0),
-        20.0,
-        "largest RK4 step of the switching fidelity while current flows",
+        real(0.5, 200.0),
+        50.0,
+        "largest RK4 step of the switching fidelity while current flows (the RL current is exact within a step)",
     ),
     // --- wing
     k(

@@ -231,8 +231,13 @@ fn electrical_average(
                 let i_inf = (-i_on.signum() * clamp - ke * omega) / r;
                 let ratio = 1.0 - i_on / i_inf;
                 if i_inf * i_on < 0.0 && ratio > 1.0 {
-                    let t_z = (tau * ratio.ln()).min(period - t_on);
-                    q_off = i_inf * t_z + (i_on - i_inf) * tau * (1.0 - (-t_z / tau).exp());
+                    let t_full = tau * ratio.ln();
+                    let (t_z, e_z) = if t_full <= period - t_on {
+                        (t_full, 1.0 / ratio) // e^{−t_z/τ} = 1/ratio exactly
+                    } else {
+                        (period - t_on, (-(period - t_on) / tau).exp())
+                    };
+                    q_off = i_inf * t_z + (i_on - i_inf) * tau * (1.0 - e_z);
                 }
             }
             (
@@ -446,11 +451,18 @@ impl SwitchingPlant {
                 }
             }
             if h > 0.0 {
-                m.mech
-                    .rk4_step(&mut self.s, &mut self.ledger.mech, h, |t, _| {
-                        kt * step.current(t)
-                    });
-                let (qi, qi2) = step.integrals(h);
+                let ((qi, qi2), cur) = step.step_values(h);
+                // RK4 evaluates the torque at exactly t = 0, h/2 and h.
+                let tq = [kt * cur[0], kt * cur[1], kt * cur[2]];
+                m.mech.rk4_step(&mut self.s, &mut self.ledger.mech, h, |t, _| {
+                    if t == 0.0 {
+                        tq[0]
+                    } else if t == h {
+                        tq[2]
+                    } else {
+                        tq[1]
+                    }
+                });
                 charge += qi;
                 self.ledger.elec.copper += m.motor.resistance * qi2;
                 match top {

@@ -144,11 +144,12 @@ impl Mechanics {
         h: f64,
         torque: F,
     ) {
+        let inv_i = 1.0 / self.inertia;
         let f = |t: f64, phi: f64, omega: f64| -> ([f64; 2], [f64; 5]) {
             let tau = torque(t, omega);
             let (passive, p) = self.passive(phi, omega);
             (
-                [omega, (tau - passive) / self.inertia],
+                [omega, (tau - passive) * inv_i],
                 [tau * omega, p[0], p[1], p[2], p[3]],
             )
         };

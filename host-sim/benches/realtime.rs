@@ -1,0 +1,75 @@
+//! Real-time factor of one wing in each fidelity (simulated seconds per wall second) and
+//! sweep throughput (grid points per second on all cores).
+//!
+//! Each iteration simulates 1 s of the default robot at the nominal point (2000 PWM
+//! periods, synchronised estimator, ADC noise on), without recording traces, so the
+//! real-time factor is `1 s / (time per iteration)`. The sweep runs a 4 × 4 (μ, r3) grid of
+//! 1 s averaged runs in parallel: points per second = `16 / (time per iteration)`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use dsa_sim::sim::{simulate_with, RunOptions};
+use dsa_sim::sweep::{sweep, Range, SweepSpec};
+use dsa_sim::Scenario;
+
+fn scenario(fidelity: &str, estimator: &str) -> Scenario {
+    let mut s = Scenario::defaults();
+    s.set("sim.fidelity", fidelity).unwrap();
+    s.set("estimator.method", estimator).unwrap();
+    s.set("sim.duration_s", "1").unwrap();
+    s.set("sim.analysis_window_s", "0.5").unwrap();
+    s
+}
+
+fn realtime(c: &mut Criterion) {
+    let mut g = c.benchmark_group("realtime_factor");
+    g.sample_size(20);
+    // Throughput in "elements" = simulated milliseconds, so criterion's elem/s ÷ 1000 is
+    // the real-time factor.
+    g.throughput(Throughput::Elements(1000));
+    for fidelity in ["averaged", "switching"] {
+        for estimator in ["synchronized", "free_running"] {
+            let s = scenario(fidelity, estimator);
+            g.bench_function(format!("{fidelity}/{estimator}"), |b| {
+                b.iter(|| {
+                    simulate_with(
+                        &s,
+                        &RunOptions {
+                            record: false,
+                            progress: None,
+                        },
+                    )
+                    .unwrap()
+                    .summary
+                    .frequency_hz
+                });
+            });
+        }
+    }
+    g.finish();
+}
+
+fn sweep_throughput(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(16));
+    let spec = SweepSpec {
+        base: scenario("averaged", "synchronized"),
+        mu: Range {
+            start: 50.0,
+            stop: 200.0,
+            n: 4,
+        },
+        r3: Range {
+            start: 30.0,
+            stop: 120.0,
+            n: 4,
+        },
+    };
+    g.bench_function("grid_4x4_averaged_1s", |b| {
+        b.iter(|| sweep(&spec, None).unwrap().len());
+    });
+    g.finish();
+}
+
+criterion_group!(benches, realtime, sweep_throughput);
+criterion_main!(benches);

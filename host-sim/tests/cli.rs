@@ -1,0 +1,119 @@
+//! The `dsa-sim` binary: outputs, and bad input rejected with a message naming the key, the
+//! value and the range, a non-zero exit status and no output file left behind (issue 3).
+
+use std::process::Command;
+
+fn dsa_sim(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dsa-sim"))
+        .args(args)
+        .output()
+        .expect("run dsa-sim");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn unknown_key_is_rejected_without_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.mcap");
+    let (code, _, err) = dsa_sim(&[
+        "run",
+        "--set",
+        "dsa.muu=3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("dsa.muu") && err.contains("dsa.mu"), "{err}");
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn out_of_range_value_names_key_value_and_range() {
+    let (code, _, err) = dsa_sim(&["run", "--set", "dsa.mu=-1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("dsa.mu = -1") && err.contains("[0, 10000]"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("bad.toml");
+    std::fs::write(&toml, "[wing]\nstiffness_n_mm_per_deg = 12.9\n").unwrap();
+    let (code, _, err) = dsa_sim(&["run", toml.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("wing.stiffness_n_mm_per_deg"), "{err}");
+    assert!(err.contains("wing.stiffness_n_mm_per_rad"), "hint: {err}");
+}
+
+#[test]
+fn run_json_has_the_documented_fields() {
+    let (code, out, err) = dsa_sim(&["run", "--duration-s", "0.6", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "frequency_hz",
+        "amplitude_deg",
+        "converged",
+        "power",
+        "mode",
+        "fidelity",
+        "estimator",
+        "params",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k} in {out}");
+    }
+    assert_eq!(v["params"]["dsa.mu"], 125.0);
+    assert_eq!(v["fidelity"], "averaged");
+    assert!(v["power"]["electrical_w"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn sweep_stability_and_calibrate_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("grid.csv");
+    let (code, _, err) = dsa_sim(&[
+        "sweep",
+        "--quiet",
+        "--mu",
+        "10:125:2",
+        "--r3",
+        "60:60:1",
+        "--duration-s",
+        "0.8",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3);
+    assert!(lines[0].contains("mu_threshold_linear"));
+    let (code, out, err) = dsa_sim(&["stability", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["unstable"], true);
+    assert!(v["mu_threshold"].as_f64().unwrap() > 0.0);
+    let table = dir.path().join("cal.toml");
+    let (code, out, err) = dsa_sim(&[
+        "calibrate",
+        "--duration-s",
+        "1",
+        "--points",
+        "7",
+        "--out",
+        table.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("table_volts"));
+    // The fitted table is a valid scenario fragment.
+    let s = dsa_sim::Scenario::from_toml_file(&table).unwrap();
+    assert_eq!(s.get_str("calibration.form"), "table");
+}
+
+#[test]
+fn bad_range_syntax_is_rejected() {
+    let (code, _, err) = dsa_sim(&["sweep", "--mu", "1:2", "--r3", "60", "--out", "/nonexistent/x.csv"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--mu"), "{err}");
+}

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# make demo: build the simulator, run the paper's nominal point, write out/nominal.mcap
+# (open it in Foxglove with docs/foxglove-layout.json) and print the summary.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cargo build --release -q -p dsa-sim
+SIM=(cargo run --release -q -p dsa-sim --)
+mkdir -p out
+
+echo "== dsa-sim: nominal point (μ = 125, r3 = 60 s⁻¹), averaged plant"
+"${SIM[@]}" run scenarios/nominal.toml --quiet --out out/nominal.mcap
+echo
+echo "== the same in the switching plant"
+"${SIM[@]}" run scenarios/nominal_switching.toml --quiet --out out/nominal_switching.mcap
+echo
+echo "== linear stability at the nominal point"
+"${SIM[@]}" stability scenarios/nominal.toml
+echo
+echo "== Fig. 3C: μ sweep at r3 = 60 s⁻¹ → out/fig3c_mu_sweep.csv"
+"${SIM[@]}" sweep scenarios/fig3c_mu_sweep.toml --quiet --mu 10:250:25 --r3 60:60:1 --out out/fig3c_mu_sweep.csv
+echo "== Fig. 3D: r3 sweep at μ = 125 → out/fig3d_r3_sweep.csv"
+"${SIM[@]}" sweep scenarios/fig3c_mu_sweep.toml --quiet --mu 125:125:1 --r3 10:150:29 --out out/fig3d_r3_sweep.csv
+
+# ---------------------------------------------------------------------------------------
+# FIGURES: the Python package adds its figure step here (reads out/*.mcap and out/*.csv).
+# ---------------------------------------------------------------------------------------
+
+echo
+echo "logs: out/nominal.mcap, out/nominal_switching.mcap (Foxglove layout: docs/foxglove-layout.json)"
