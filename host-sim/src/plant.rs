@@ -454,15 +454,16 @@ impl SwitchingPlant {
                 let ((qi, qi2), cur) = step.step_values(h);
                 // RK4 evaluates the torque at exactly t = 0, h/2 and h.
                 let tq = [kt * cur[0], kt * cur[1], kt * cur[2]];
-                m.mech.rk4_step(&mut self.s, &mut self.ledger.mech, h, |t, _| {
-                    if t == 0.0 {
-                        tq[0]
-                    } else if t == h {
-                        tq[2]
-                    } else {
-                        tq[1]
-                    }
-                });
+                m.mech
+                    .rk4_step(&mut self.s, &mut self.ledger.mech, h, |t, _| {
+                        if t == 0.0 {
+                            tq[0]
+                        } else if t == h {
+                            tq[2]
+                        } else {
+                            tq[1]
+                        }
+                    });
                 charge += qi;
                 self.ledger.elec.copper += m.motor.resistance * qi2;
                 match top {

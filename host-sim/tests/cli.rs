@@ -19,13 +19,7 @@ fn dsa_sim(args: &[&str]) -> (i32, String, String) {
 fn unknown_key_is_rejected_without_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.mcap");
-    let (code, _, err) = dsa_sim(&[
-        "run",
-        "--set",
-        "dsa.muu=3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, _, err) = dsa_sim(&["run", "--set", "dsa.muu=3", "--out", out.to_str().unwrap()]);
     assert_eq!(code, 2);
     assert!(err.contains("dsa.muu") && err.contains("dsa.mu"), "{err}");
     assert!(!out.exists());
@@ -36,7 +30,10 @@ fn unknown_key_is_rejected_without_output() {
 fn out_of_range_value_names_key_value_and_range() {
     let (code, _, err) = dsa_sim(&["run", "--set", "dsa.mu=-1"]);
     assert_eq!(code, 2);
-    assert!(err.contains("dsa.mu = -1") && err.contains("[0, 10000]"), "{err}");
+    assert!(
+        err.contains("dsa.mu = -1") && err.contains("[0, 10000]"),
+        "{err}"
+    );
     let dir = tempfile::tempdir().unwrap();
     let toml = dir.path().join("bad.toml");
     std::fs::write(&toml, "[wing]\nstiffness_n_mm_per_deg = 12.9\n").unwrap();
@@ -113,7 +110,15 @@ fn sweep_stability_and_calibrate_run() {
 
 #[test]
 fn bad_range_syntax_is_rejected() {
-    let (code, _, err) = dsa_sim(&["sweep", "--mu", "1:2", "--r3", "60", "--out", "/nonexistent/x.csv"]);
+    let (code, _, err) = dsa_sim(&[
+        "sweep",
+        "--mu",
+        "1:2",
+        "--r3",
+        "60",
+        "--out",
+        "/nonexistent/x.csv",
+    ]);
     assert_eq!(code, 2);
     assert!(err.contains("--mu"), "{err}");
 }
