@@ -1,11 +1,21 @@
 //! QEMU board (mps2-an386: Cortex-M4 with FPU, semihosting).
 //!
-//! Replays a terminal-voltage stimulus through the firmware's control path — the same
-//! `control::Wing::period` the STM32G431's ADC interrupt calls — on the real instruction
-//! set, writes one output record per period and reports instructions per control tick.
+//! Two modes, chosen by the semihosting command line
+//! (`-semihosting-config enable=on,target=native,arg=qemu[,arg=pil]`):
 //!
-//! Files (semihosting, relative to QEMU's working directory): reads `stimulus.bin`, writes
-//! `qemu-out.bin` (formats in `dsa_firmware::stimulus`). Run with
+//! - **replay** (default): replays a terminal-voltage stimulus through the firmware's
+//!   control path — the same `control::Wing::period` the STM32G431's ADC interrupt calls —
+//!   on the real instruction set, writes one output record per period and reports
+//!   instructions per control tick. Files (relative to QEMU's working directory): reads
+//!   `stimulus.bin`, writes `qemu-out.bin` (formats in `dsa_firmware::stimulus`).
+//! - **pil** (`arg=pil`): processor-in-the-loop. Reads the setup and then one stimulus
+//!   record per period from the pipe `pil-down`, which the host plant (`pil-host/`) fills
+//!   with what its ADC read in the period the board's last command drove; answers each
+//!   with the next command and plan on `pil-up` (formats in `dsa_firmware::pil`). The
+//!   setup's telemetry command frames configure the wings through `control::commands`,
+//!   the path the STM32G431's command link uses.
+//!
+//! Run with
 //! `-icount shift=0 -semihosting-config enable=on,target=native` (see `.cargo/config.toml`):
 //! with `icount` the SysTick counts are a deterministic function of the instructions run.
 #![no_std]
@@ -18,17 +28,25 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use dsa_core::controller::{Controller, Mode, TickInput};
+use dsa_firmware::control::commands::{self, CommandLog};
 use dsa_firmware::control::{boot_wing, report, wing::PeriodInput};
+use dsa_firmware::pil::{self, Ready, Reply, Setup};
 use dsa_firmware::stimulus::{
     StimulusHeader, StimulusRecord, OUTPUT_RECORD_LEN, STIMULUS_HEADER_LEN, STIMULUS_RECORD_LEN,
 };
+use dsa_telemetry::Decoder;
 
 /// Output records buffered per semihosting write.
 const OUT_BATCH: usize = 64;
 
 #[entry]
 fn main() -> ! {
-    let code = match run() {
+    let result = if semihost::cmdline_has(pil::MODE_ARG) {
+        run_pil()
+    } else {
+        run()
+    };
+    let code = match result {
         Ok(()) => debug::EXIT_SUCCESS,
         Err(msg) => {
             let _ = hio::hstderr().map(|mut e| {
@@ -43,16 +61,104 @@ fn main() -> ! {
     }
 }
 
-fn run() -> Result<(), &'static str> {
-    let mut out = hio::hstdout().map_err(|_| "no semihosting stdout")?;
+/// Starts SysTick on the core clock, free-running over its 24 bits, and returns its
+/// calibrated counts per 1000 instructions.
+fn start_systick() -> Result<u32, &'static str> {
     let mut cp = cortex_m::Peripherals::take().ok_or("core peripherals taken")?;
-    // SysTick on the core clock, free-running over its 24 bits.
     cp.SYST.set_clock_source(SystClkSource::Core);
     cp.SYST.set_reload(0x00FF_FFFF);
     cp.SYST.clear_current();
     cp.SYST.enable_counter();
+    Ok(calibrate())
+}
 
-    let counts_per_kinstr = calibrate();
+/// SysTick counts since `t0` (a down-counter, 24 bits).
+fn counts_since(t0: u32) -> u32 {
+    t0.wrapping_sub(cortex_m::peripheral::SYST::get_current()) & 0x00FF_FFFF
+}
+
+/// Processor-in-the-loop: one control tick per stimulus record received, one reply sent.
+fn run_pil() -> Result<(), &'static str> {
+    let mut out = hio::hstdout().map_err(|_| "no semihosting stdout")?;
+    let counts_per_kinstr = start_systick()?;
+    // The host opens pil-down for writing, then pil-up for reading: same order here.
+    let down = semihost::File::open(pil::DOWN_PIPE, semihost::MODE_RB)
+        .ok_or("cannot open pil-down")?;
+    let up = semihost::File::open(pil::UP_PIPE, semihost::MODE_WB).ok_or("cannot open pil-up")?;
+
+    let mut hdr = [0u8; pil::SETUP_LEN];
+    if !down.read_exact(&mut hdr) {
+        return Err("short PIL setup");
+    }
+    let setup = Setup::from_bytes(&hdr).ok_or("bad PIL setup")?;
+    let mut cmd_bytes = [0u8; pil::MAX_SETUP_COMMAND_BYTES];
+    let cmd_bytes = &mut cmd_bytes[..setup.command_bytes as usize];
+    if !down.read_exact(cmd_bytes) {
+        return Err("short PIL setup commands");
+    }
+    // Both wings boot as on the STM32G431; the setup's commands reach them through the
+    // command path (validated, all-or-nothing). The left wing is closed with the plant.
+    let mut wings = [
+        boot_wing(setup.pwm_hz, Mode::Async).map_err(|_| "bad pwm_hz")?,
+        boot_wing(setup.pwm_hz, Mode::Async).map_err(|_| "bad pwm_hz")?,
+    ];
+    let mut log = CommandLog::default();
+    let mut decoder: Decoder<{ dsa_telemetry::MAX_PAYLOAD_LEN }> = Decoder::new();
+    for r in decoder.feed(cmd_bytes) {
+        match r {
+            Ok(frame) => {
+                commands::apply(&mut wings, &mut log, &frame);
+            }
+            Err(e) => log.reject(e),
+        }
+    }
+    let [mut wing, _] = wings;
+    let ready = Ready::of(&wing, log.accepted, log.rejected, counts_per_kinstr);
+    if !up.write_all(&ready.to_bytes()) {
+        return Err("write pil-up");
+    }
+
+    let mut rec = [0u8; STIMULUS_RECORD_LEN];
+    let (mut total_counts, mut max_counts) = (0u64, 0u32);
+    for period in 0..setup.n_periods {
+        if !down.read_exact(&mut rec) {
+            return Err("pil-down closed before the last period");
+        }
+        let r = StimulusRecord::from_bytes(&rec).ok_or("bad stimulus record")?;
+        let t0 = cortex_m::peripheral::SYST::get_current();
+        let o = wing.period(&PeriodInput {
+            samples: r.samples(),
+            supply_v: r.supply_v,
+            diag_fault: false,
+        });
+        let dt = counts_since(t0);
+        total_counts += u64::from(dt);
+        max_counts = max_counts.max(dt);
+        if !up.write_all(&Reply::of(period, &o, dt).to_bytes()) {
+            return Err("write pil-up");
+        }
+    }
+    down.close();
+    up.close();
+    let k = u64::from(counts_per_kinstr.max(1));
+    let n = u64::from(setup.n_periods.max(1));
+    let _ = writeln!(
+        out,
+        "qemu board (pil): {} periods closed with the host plant; setup commands \
+         {} accepted, {} rejected; instructions per control tick (control path): mean {} \
+         max {}",
+        setup.n_periods,
+        log.accepted,
+        log.rejected,
+        total_counts * 1000 / n / k,
+        u64::from(max_counts) * 1000 / k
+    );
+    Ok(())
+}
+
+fn run() -> Result<(), &'static str> {
+    let mut out = hio::hstdout().map_err(|_| "no semihosting stdout")?;
+    let counts_per_kinstr = start_systick()?;
 
     let stim = semihost::File::open(b"stimulus.bin\0", semihost::MODE_RB)
         .ok_or("cannot open stimulus.bin")?;
@@ -97,8 +203,7 @@ fn run() -> Result<(), &'static str> {
         };
         let t0 = cortex_m::peripheral::SYST::get_current();
         let o = wing.period(&input);
-        let t1 = cortex_m::peripheral::SYST::get_current();
-        let dt = t0.wrapping_sub(t1) & 0x00FF_FFFF;
+        let dt = counts_since(t0);
         total_counts += u64::from(dt);
         max_counts = max_counts.max(dt);
         let t0 = cortex_m::peripheral::SYST::get_current();
@@ -106,8 +211,7 @@ fn run() -> Result<(), &'static str> {
             sync_samples: r.samples(),
             supply_v: r.supply_v,
         });
-        let t1 = cortex_m::peripheral::SYST::get_current();
-        core_counts += u64::from(t0.wrapping_sub(t1) & 0x00FF_FFFF);
+        core_counts += u64::from(counts_since(t0));
         if b.tau_d.to_bits() != o.tick.tau_d.to_bits() {
             return Err("bare controller and control path disagree");
         }
@@ -167,9 +271,26 @@ fn panic(info: &core::panic::PanicInfo) -> ! {
     }
 }
 
-/// Semihosting file operations (ARM semihosting SYS_OPEN / READ / WRITE / CLOSE), which
-/// `cortex-m-semihosting` 0.5 exposes only as raw calls.
+/// Semihosting file operations (ARM semihosting SYS_OPEN / READ / WRITE / CLOSE) and the
+/// command line (SYS_GET_CMDLINE), which `cortex-m-semihosting` 0.5 exposes only as raw
+/// calls.
 mod semihost {
+    /// Whether `word` is one of the space-separated words of the semihosting command line
+    /// (QEMU: the `arg=` values of `-semihosting-config`, or the kernel name and
+    /// `-append`).
+    pub fn cmdline_has(word: &[u8]) -> bool {
+        let mut buf = [0u8; 128];
+        // SAFETY: SYS_GET_CMDLINE writes at most `buf.len()` bytes (NUL included) into
+        // `buf`, which is exclusively borrowed for the call.
+        #[allow(unsafe_code)]
+        let r = unsafe { cortex_m_semihosting::syscall!(GET_CMDLINE, buf.as_mut_ptr(), buf.len()) };
+        if r != 0 {
+            return false;
+        }
+        let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+        buf[..end].split(|&b| b == b' ').any(|w| w == word)
+    }
+
     /// `fopen` mode "rb".
     pub const MODE_RB: usize = 1;
     /// `fopen` mode "wb".
@@ -196,27 +317,44 @@ mod semihost {
             }
         }
 
-        /// Fills `buf` completely; false on end of file or error.
+        /// Fills `buf` completely; false on end of file or error. A pipe may return
+        /// fewer bytes than asked (SYS_READ returns how many were *not* read): the rest is
+        /// read again; a call that reads nothing is end of file.
         pub fn read_exact(&self, buf: &mut [u8]) -> bool {
-            // SAFETY: SYS_READ writes at most `buf.len()` bytes into `buf`, which is
-            // exclusively borrowed for the call.
-            #[allow(unsafe_code)]
-            let not_read = unsafe {
-                cortex_m_semihosting::syscall!(READ, self.0, buf.as_mut_ptr(), buf.len())
-            };
-            not_read == 0
+            let mut done = 0;
+            while done < buf.len() {
+                let want = buf.len() - done;
+                // SAFETY: SYS_READ writes at most `want` bytes at `buf[done..]`, which is
+                // exclusively borrowed for the call.
+                #[allow(unsafe_code)]
+                let not_read = unsafe {
+                    cortex_m_semihosting::syscall!(READ, self.0, buf[done..].as_mut_ptr(), want)
+                };
+                if not_read >= want {
+                    return false;
+                }
+                done += want - not_read;
+            }
+            true
         }
 
-        /// Writes all of `buf`; false on error.
+        /// Writes all of `buf`; false on error (SYS_WRITE returns how many bytes were not
+        /// written; a call that writes nothing is an error).
         pub fn write_all(&self, buf: &[u8]) -> bool {
-            if buf.is_empty() {
-                return true;
+            let mut done = 0;
+            while done < buf.len() {
+                let want = buf.len() - done;
+                // SAFETY: SYS_WRITE only reads `want` bytes from `buf[done..]`.
+                #[allow(unsafe_code)]
+                let not_written = unsafe {
+                    cortex_m_semihosting::syscall!(WRITE, self.0, buf[done..].as_ptr(), want)
+                };
+                if not_written >= want {
+                    return false;
+                }
+                done += want - not_written;
             }
-            // SAFETY: SYS_WRITE only reads `buf.len()` bytes from `buf`.
-            #[allow(unsafe_code)]
-            let not_written =
-                unsafe { cortex_m_semihosting::syscall!(WRITE, self.0, buf.as_ptr(), buf.len()) };
-            not_written == 0
+            true
         }
 
         /// Closes the file.

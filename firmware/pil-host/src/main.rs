@@ -1,0 +1,327 @@
+//! `dsa-pil`: host side of the firmware's processor-in-the-loop run and of its recorded
+//! stimulus.
+//!
+//! ```text
+//! dsa-pil record --out STIMULUS [SCENARIO] [--set key=value]... [--fidelity F] [--duration-s T]
+//! dsa-pil pil --kernel QEMU_ELF --dir RUN_DIR [--qemu qemu-system-arm] [--csv FILE]
+//!             [SCENARIO] [--set key=value]... [--fidelity F] [--duration-s T]
+//! ```
+//!
+//! `record` runs host-sim's closed loop of a scenario (the nominal one by default) and
+//! writes, per period, exactly what it fed to its `Controller` — the synchronised terminal
+//! samples (`f32` volts from its ADC model) and the supply — as the QEMU replay's stimulus
+//! (`dsa_firmware::stimulus`). It checks that its loop reproduces `dsa_sim::simulate` bit
+//! for bit, so the recording is host-sim's run and not an imitation of it.
+//!
+//! `pil` closes host-sim's plant around the firmware's control path running in QEMU
+//! (`dsa_firmware::pil`), one exchange per control tick, and requires the run to equal
+//! `dsa_sim::simulate` of the same scenario in every field of every period: duty, τ_D,
+//! μτ_D, ω̂ and its validity, fault, bridge mode, and the plant's trajectory (φ, φ',
+//! currents, terminal readings).
+
+mod board;
+mod closed_loop;
+mod compare;
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+use dsa_core::controller::Mode;
+use dsa_firmware::control::default_config;
+use dsa_firmware::stimulus::{StimulusHeader, StimulusRecord};
+use dsa_sim::{simulate, Scenario, Trace};
+
+use board::{QemuBoard, QemuOptions};
+use closed_loop::LocalCore;
+use compare::{compare, Comparison};
+
+#[derive(Parser)]
+#[command(name = "dsa-pil", about = "Firmware PIL run and recorded stimulus")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Args, Clone)]
+struct ScenarioArgs {
+    /// Scenario TOML (host-sim keys); the nominal scenario when absent.
+    scenario: Option<PathBuf>,
+    /// Override a key, e.g. `--set dsa.mu=100` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Plant fidelity (`--set sim.fidelity=...`).
+    #[arg(long, value_parser = ["averaged", "switching"])]
+    fidelity: Option<String>,
+    /// Simulated time in seconds (`--set sim.duration_s=...`).
+    #[arg(long = "duration-s")]
+    duration_s: Option<f64>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Record host-sim's closed-loop controller inputs as the QEMU replay's stimulus.
+    Record {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Stimulus file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Processor-in-the-loop: host-sim's plant around the firmware in QEMU.
+    Pil {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// The QEMU board image (firmware `--bin qemu --features qemu`, release).
+        #[arg(long)]
+        kernel: PathBuf,
+        /// Working directory for the pipes and QEMU's log.
+        #[arg(long)]
+        dir: PathBuf,
+        /// The emulator.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: PathBuf,
+        /// Write the PIL run's per-period series (and instructions per tick) as CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let r = match Cli::parse().cmd {
+        Cmd::Record { s, out } => record(&s, &out),
+        Cmd::Pil {
+            s,
+            kernel,
+            dir,
+            qemu,
+            csv,
+        } => pil(
+            &s,
+            &QemuOptions {
+                qemu,
+                kernel,
+                dir,
+            },
+            csv.as_deref(),
+        ),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dsa-pil: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn scenario(a: &ScenarioArgs) -> Result<Scenario, String> {
+    let mut s = match &a.scenario {
+        Some(p) => Scenario::from_toml_file(p).map_err(|e| e.to_string())?,
+        None => Scenario::defaults(),
+    };
+    if let Some(f) = &a.fidelity {
+        s.set("sim.fidelity", f).map_err(|e| e.to_string())?;
+    }
+    if let Some(d) = a.duration_s {
+        s.set_f64("sim.duration_s", d).map_err(|e| e.to_string())?;
+        // The analysis window only feeds host-sim's summary; keep it inside the run.
+        let w = s.get_f64("sim.analysis_window_s").min(d);
+        s.set_f64("sim.analysis_window_s", w).map_err(|e| e.to_string())?;
+    }
+    for kv in &a.set {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
+        s.set(k.trim(), v.trim()).map_err(|e| e.to_string())?;
+    }
+    s.check_consistency().map_err(|e| e.to_string())?;
+    Ok(s)
+}
+
+fn describe(s: &Scenario) -> String {
+    format!(
+        "scenario '{}', {} plant, {} s at {} Hz",
+        s.get_str("sim.name"),
+        s.fidelity().name(),
+        s.get_f64("sim.duration_s"),
+        s.get_f64("control.pwm_hz")
+    )
+}
+
+fn check_identical(what: &str, c: &Comparison) -> Result<(), String> {
+    if c.identical() {
+        return Ok(());
+    }
+    let (f, k, a, b) = c.first.unwrap_or(("?", 0, 0.0, 0.0));
+    Err(format!(
+        "{what}: {} values differ over {} periods; first: {f} at period {k}: host-sim {a:e} \
+         ({:#018x}), here {b:e} ({:#018x})",
+        c.mismatches,
+        c.periods,
+        a.to_bits(),
+        b.to_bits()
+    ))
+}
+
+fn reference(s: &Scenario) -> Result<(Trace, f64), String> {
+    let t = Instant::now();
+    let run = simulate(s).map_err(|e| e.to_string())?;
+    Ok((run.trace, t.elapsed().as_secs_f64()))
+}
+
+fn record(a: &ScenarioArgs, out: &PathBuf) -> Result<(), String> {
+    let s = scenario(a)?;
+    let cfg = s.controller_config().map_err(|e| e.to_string())?;
+    let pwm = s.get_f64("control.pwm_hz");
+    let fw = default_config(pwm as f32).map_err(|e| format!("{e:?}"))?;
+    if cfg != fw || s.mode() != Mode::Async {
+        return Err(
+            "the QEMU replay runs the firmware's boot configuration (dsa-core defaults, \
+             async): record a scenario whose controller keys are at their defaults"
+                .into(),
+        );
+    }
+    let (reference, _) = reference(&s)?;
+    let mut recs: Vec<StimulusRecord> = Vec::new();
+    let trace = closed_loop::run(&s, &mut LocalCore::new(&s)?, Some(&mut recs))?;
+    check_identical("recording loop vs dsa_sim::simulate", &compare(&reference, &trace))?;
+    let hdr = StimulusHeader {
+        n_periods: recs.len() as u32,
+        pwm_hz: pwm as u32,
+    };
+    let mut bytes = hdr.to_bytes().to_vec();
+    let mut samples = 0usize;
+    for r in &recs {
+        bytes.extend_from_slice(&r.to_bytes());
+        samples += usize::from(r.count);
+    }
+    std::fs::write(out, &bytes).map_err(|e| format!("{}: {e}", out.display()))?;
+    let driving = trace.bridge_mode.iter().filter(|&&m| m == 1 || m == 2).count();
+    let amp = trace
+        .phi
+        .iter()
+        .skip(trace.phi.len() / 2)
+        .fold(0.0f64, |m, p| m.max(p.abs()))
+        .to_degrees();
+    println!(
+        "dsa-pil record: {}: {} periods, {samples} synchronised samples, {driving} driving \
+         periods, late half amplitude {amp:.1} deg; the loop equals dsa_sim::simulate bit for \
+         bit; wrote {}",
+        describe(&s),
+        recs.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+fn pil(a: &ScenarioArgs, q: &QemuOptions, csv: Option<&std::path::Path>) -> Result<(), String> {
+    let s = scenario(a)?;
+    let cfg = s.controller_config().map_err(|e| e.to_string())?;
+    let n = closed_loop::n_periods(&s);
+    let (reference, host_wall) = reference(&s)?;
+
+    let started = Instant::now();
+    let mut board = QemuBoard::start(q, &cfg, s.mode(), n as u32)?;
+    let setup_wall = started.elapsed().as_secs_f64();
+    // The firmware must have designed the same filter on the MCU's instruction set.
+    let host_biquad = *dsa_core::controller::Controller::new(cfg).coefficients();
+    let hb = [
+        host_biquad.b0,
+        host_biquad.b1,
+        host_biquad.b2,
+        host_biquad.a1,
+        host_biquad.a2,
+    ];
+    if hb.map(f32::to_bits) != board.ready.biquad.map(f32::to_bits) {
+        let msg = format!(
+            "the board's dSA biquad {:?} differs from the host's {hb:?}",
+            board.ready.biquad
+        );
+        board.kill();
+        return Err(msg);
+    }
+    let loop_start = Instant::now();
+    let trace = match closed_loop::run(&s, &mut board, None) {
+        Ok(t) => t,
+        Err(e) => {
+            board.kill();
+            return Err(format!("PIL loop: {e}"));
+        }
+    };
+    let loop_wall = loop_start.elapsed().as_secs_f64();
+    let cpk = u64::from(board.ready.counts_per_kinstr.max(1));
+    let counts = board.finish()?;
+    let total_wall = started.elapsed().as_secs_f64();
+
+    let c = compare(&reference, &trace);
+    let instr: Vec<u64> = counts.iter().map(|&x| u64::from(x) * 1000 / cpk).collect();
+    let mean = instr.iter().sum::<u64>() / instr.len().max(1) as u64;
+    let max = instr.iter().copied().max().unwrap_or(0);
+    if let Some(p) = csv {
+        write_csv(p, &trace, &instr)?;
+    }
+    let driving = trace.bridge_mode.iter().filter(|&&m| m == 1 || m == 2).count();
+    let amp = trace
+        .phi
+        .iter()
+        .skip(trace.phi.len() / 2)
+        .fold(0.0f64, |m, p| m.max(p.abs()))
+        .to_degrees();
+    println!(
+        "dsa-pil: {}: host-sim reference {:.3} s wall; PIL (QEMU mps2-an386, -icount shift=0) \
+         {:.3} s wall ({:.3} s start-up, {:.1} us per period exchanged)",
+        describe(&s),
+        host_wall,
+        total_wall,
+        setup_wall,
+        loop_wall / n.max(1) as f64 * 1e6
+    );
+    println!(
+        "dsa-pil: {} periods ({:.3} simulated s), {driving} driving, late half amplitude \
+         {amp:.1} deg; firmware instructions per tick mean {mean} max {max}",
+        c.periods,
+        c.periods as f64 * s.period_s()
+    );
+    let mut line = String::new();
+    for (f, d) in &c.max_abs {
+        let _ = write!(line, " {f} {d}");
+    }
+    println!("dsa-pil: max |host-sim − PIL| per field:{line}");
+    check_identical("PIL vs dsa_sim::simulate", &c)?;
+    println!(
+        "dsa-pil: PASS: {} periods bit-identical to host-sim's closed loop in all 14 fields \
+         (duty, tau_d, u, omega_est, valid, fault, bridge mode, phi, phi_dot, currents, \
+         terminal readings, t); max difference {}",
+        c.periods,
+        c.max_abs_overall()
+    );
+    Ok(())
+}
+
+fn write_csv(p: &std::path::Path, t: &Trace, instr: &[u64]) -> Result<(), String> {
+    let mut s = String::from(
+        "period,t_s,phi_rad,phi_dot_rad_s,duty,tau_d,u,omega_est_rad_s,valid,bridge_mode,fault,current_a,instructions\n",
+    );
+    for k in 0..t.t.len() {
+        let _ = writeln!(
+            s,
+            "{k},{},{},{},{},{},{},{},{},{},{},{},{}",
+            t.t[k],
+            t.phi[k],
+            t.phi_dot[k],
+            t.duty[k],
+            t.tau_d[k],
+            t.u[k],
+            t.omega_est[k],
+            u8::from(t.valid[k]),
+            t.bridge_mode[k],
+            t.fault[k],
+            t.current[k],
+            instr.get(k).copied().unwrap_or(0)
+        );
+    }
+    std::fs::write(p, s).map_err(|e| format!("{}: {e}", p.display()))
+}
