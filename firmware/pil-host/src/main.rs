@@ -143,8 +143,13 @@ fn scenario(a: &ScenarioArgs) -> Result<Scenario, String> {
 
 fn describe(s: &Scenario) -> String {
     format!(
-        "scenario '{}', {} plant, {} s at {} Hz",
+        "scenario '{}' ({} mode, mu {}, r3 {}/s, kappa {}, duty limit {}), {} plant, {} s at {} Hz",
         s.get_str("sim.name"),
+        s.get_str("sim.mode"),
+        s.get_f64("dsa.mu"),
+        s.get_f64("dsa.r3_per_s"),
+        s.get_f64("dsa.kappa"),
+        s.get_f64("mapper.duty_max"),
         s.fidelity().name(),
         s.get_f64("sim.duration_s"),
         s.get_f64("control.pwm_hz")

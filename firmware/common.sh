@@ -1,0 +1,66 @@
+# Shared by firmware/ci.sh and firmware/pil.sh (sourced, not run): tools, paths, builds.
+# Cache: $CARGO_TARGET_DIR if set, else firmware/target (host programs in its
+# host-check/ and pil-host/ subdirectories).
+
+FW="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+THUMB=thumbv7em-none-eabihf
+TGT="${CARGO_TARGET_DIR:-$FW/target}"
+export CARGO_TARGET_DIR="$TGT"
+say() { echo "firmware: $*"; }
+
+# --- tools (idempotent) -------------------------------------------------------------
+fw_tools() {
+    if ! rustup target list --installed | grep -qx "$THUMB"; then
+        say "installing rust target $THUMB"
+        rustup target add "$THUMB"
+    fi
+    if ! command -v qemu-system-arm >/dev/null 2>&1; then
+        say "installing qemu-system-arm"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq >/dev/null
+        apt-get install -y -qq qemu-system-arm >/dev/null
+    fi
+    if ! command -v mkfifo >/dev/null 2>&1; then
+        say "FAIL: mkfifo (coreutils) is needed for the PIL pipes"
+        return 1
+    fi
+    HOST="$(rustc -vV | sed -n 's/^host: //p')"
+    QEMU_ELF="$TGT/$THUMB/release/qemu"
+    CHECK="$TGT/host-check/$HOST/release/dsa-firmware-host-check"
+    PIL="$TGT/pil-host/$HOST/debug/dsa-pil"
+}
+
+# --- builds -------------------------------------------------------------------------
+# The QEMU board image (release, as the STM32G431's: opt-level z, fat LTO).
+fw_build_qemu() {
+    (cd "$FW" && cargo build --quiet --release --bin qemu --features qemu)
+}
+
+# host-check: synthetic stimulus and the bit-exact reference of the replay.
+fw_build_host_check() {
+    (cd "$FW/host-check" && CARGO_TARGET_DIR="$TGT/host-check" \
+        cargo build --quiet --release --target "$HOST")
+}
+
+# pil-host (dsa-pil): host-sim's plant around the QEMU board, and the recorder of
+# host-sim's closed loop. Dev profile without debug info (see its Cargo.toml).
+fw_build_pil_host() {
+    (cd "$FW/pil-host" && CARGO_TARGET_DIR="$TGT/pil-host" \
+        cargo build --quiet --target "$HOST")
+}
+
+# Runs the QEMU board in replay mode in directory $1 (stimulus.bin → qemu-out.bin).
+fw_replay() {
+    local dir="$1"
+    rm -f "$dir/qemu-out.bin"
+    (cd "$dir" && timeout 300 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
+        -monitor none -serial none -icount shift=0 \
+        -semihosting-config enable=on,target=native,arg=qemu \
+        -kernel "$QEMU_ELF") | tee "$dir/qemu.log"
+}
+
+# One PIL run: dsa-pil pil with the remaining arguments, in $TGT/pil.
+fw_pil() {
+    mkdir -p "$TGT/pil"
+    timeout 600 "$PIL" pil --kernel "$QEMU_ELF" --dir "$TGT/pil" "$@"
+}

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Processor-in-the-loop (`make pil`): host-sim's plant closed around the firmware's control
+# path running in QEMU (mps2-an386, Cortex-M4, -icount shift=0), one exchange per control
+# tick over two semihosted named pipes; every run must equal host-sim's own closed loop
+# of the same scenario bit for bit (duty, τ_D, ω̂, ..., and the plant's trajectory).
+#
+#   bash firmware/pil.sh                      # the standard set below
+#   bash firmware/pil.sh [SCENARIO.toml] [--set key=value]... [--fidelity F]
+#                        [--duration-s T] [--csv FILE]       # one run of your own
+#
+# Installs what is missing (rust target, qemu-system-arm); cache: firmware/target.
+set -euo pipefail
+# shellcheck source=common.sh
+source "$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/common.sh"
+cd "$FW"
+fw_tools
+say "building the QEMU board and pil-host"
+fw_build_qemu
+fw_build_pil_host
+
+if [ $# -gt 0 ]; then
+    fw_pil "$@"
+    exit 0
+fi
+START=$(date +%s.%N)
+say "PIL 1/4: nominal scenario, switching plant, 10 s (20 000 periods); series in $TGT/pil/nominal-switching.csv"
+fw_pil --fidelity switching --duration-s 10 --csv "$TGT/pil/nominal-switching.csv"
+say "PIL 2/4: nominal scenario, averaged plant, 2 s"
+fw_pil --fidelity averaged --duration-s 2
+say "PIL 3/4: retuned over telemetry (mu 100, r3 50/s, kappa 0.4, duty limit 0.6), switching plant, 2 s"
+fw_pil --fidelity switching --duration-s 2 --set dsa.mu=100 --set dsa.r3_per_s=50 \
+    --set dsa.kappa=0.4 --set mapper.duty_max=0.6
+say "PIL 4/4: synchronous drive (sync mode, 0.7 at 22 Hz), switching plant, 2 s"
+fw_pil --fidelity switching --duration-s 2 --set sim.mode=sync
+say "PIL: 4 runs bit-identical to host-sim ($(awk "BEGIN{printf \"%.1f\", $(date +%s.%N) - $START}") s wall)"
