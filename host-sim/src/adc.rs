@@ -90,33 +90,61 @@ impl Adc {
     }
 
     /// Converts one terminal voltage to the code the converter returns.
+    #[inline]
     pub fn convert(&mut self, v_terminal: f64) -> u32 {
+        self.code_f64(v_terminal) as u32
+    }
+
+    /// The code as an exact small integer in `f64` (no float↔int round trip on the
+    /// per-sample path).
+    #[inline]
+    fn code_f64(&mut self, v_terminal: f64) -> f64 {
         let g = self.p.divider_ratio;
         let vr = self.p.divider_reference_v;
         let mut pin = vr + g * (v_terminal - vr);
         if let Some(n) = &self.noise {
             pin += n.sample(&mut self.rng);
         }
-        (pin * self.inv_lsb).floor().clamp(0.0, self.max_code) as u32
+        floor_nonneg((pin * self.inv_lsb).clamp(0.0, self.max_code + 0.5))
     }
 
     /// Terminal voltage the MCU reconstructs from a code (undoing the divider).
+    #[inline]
     #[must_use]
     pub fn to_volts(&self, code: u32) -> f64 {
+        self.volts_of(f64::from(code))
+    }
+
+    #[inline]
+    fn volts_of(&self, code: f64) -> f64 {
         let vr = self.p.divider_reference_v;
-        vr + ((f64::from(code) + 0.5) * self.lsb - vr) * self.inv_ratio
+        vr + ((code + 0.5) * self.lsb - vr) * self.inv_ratio
     }
 
     /// Samples a terminal: conversion and reconstruction (V).
+    #[inline]
     pub fn read(&mut self, v_terminal: f64) -> f64 {
-        let c = self.convert(v_terminal);
-        self.to_volts(c)
+        let c = self.code_f64(v_terminal);
+        self.volts_of(c)
     }
 
     /// Terminal-referred resolution (V per code).
     #[must_use]
     pub fn terminal_lsb_v(&self) -> f64 {
         self.lsb / self.p.divider_ratio
+    }
+}
+
+/// `floor(x)` for `0 ≤ x < 2^52` without a libm call (baseline x86-64 has no `roundsd`):
+/// adding and subtracting 2^52 rounds to the nearest integer, then one correction.
+#[inline]
+fn floor_nonneg(x: f64) -> f64 {
+    const TWO52: f64 = 4_503_599_627_370_496.0;
+    let r = (x + TWO52) - TWO52;
+    if r > x {
+        r - 1.0
+    } else {
+        r
     }
 }
 
@@ -202,6 +230,21 @@ mod tests {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
         let expect = (2e-3f64 / 0.18).powi(2) + a.terminal_lsb_v().powi(2) / 12.0;
         assert!((var / expect - 1.0).abs() < 0.05, "{var} vs {expect}");
+    }
+
+    // The fast floor equals f64::floor on non-negative values, at and around integers.
+    #[test]
+    fn fast_floor_is_floor() {
+        for k in 0..100_000u32 {
+            let x = f64::from(k) * 0.0417;
+            assert_eq!(floor_nonneg(x), x.floor(), "{x}");
+            let n = f64::from(k);
+            for y in [n, n + 0.5, n - 1e-9, n + 1e-9, n + 0.999_999_9] {
+                if y >= 0.0 {
+                    assert_eq!(floor_nonneg(y), y.floor(), "{y}");
+                }
+            }
+        }
     }
 
     // 10 kHz against a 2 kHz PWM: five samples per period at the phase offset.

@@ -268,6 +268,19 @@ struct LinearAverage {
 
 impl LinearAverage {
     fn new(m: &PlantModel, cmd: DriveCommand, omega: f64, period: f64, ideal: bool) -> Self {
+        if matches!(cmd, DriveCommand::Coast) {
+            return LinearAverage {
+                omega_ref: omega,
+                current: 0.0,
+                current_slope: 0.0,
+                supply: 0.0,
+                supply_slope: 0.0,
+                diode: 0.0,
+                diode_slope: 0.0,
+                copper: 0.0,
+                copper_slope: 0.0,
+            };
+        }
         let d = 1.0;
         let (i0, s0, q0, c0) = period_average(m, cmd, omega, period, ideal);
         let (i1, s1, q1, c1) = period_average(m, cmd, omega + d, period, ideal);
@@ -550,5 +563,93 @@ impl Plant for SwitchingPlant {
 
     fn stored_energy(&self) -> f64 {
         self.m.mech.stored_energy(self.s) + 0.5 * self.m.motor.inductance * self.i * self.i
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> PlantModel {
+        PlantModel {
+            mech: Mechanics {
+                // Huge inertia: the speed stays constant over a period.
+                inertia: 1.0,
+                stiffness: 0.0,
+                drag: 0.0,
+                viscous: 0.0,
+                coulomb: 0.0,
+                stop_angle: 10.0,
+                stop_stiffness: 0.0,
+                stop_damping: 0.0,
+            },
+            motor: MotorParams {
+                resistance: 9.0,
+                inductance: 200e-6,
+                ke: 0.0157,
+                kt: 0.0157,
+                gear_ratio: 26.0,
+            },
+            bridge: BridgeParams {
+                supply_v: 15.0,
+                diode_drop_v: 0.8,
+                float_diode_drop_v: 0.4,
+            },
+            divider_reference_v: 0.3,
+        }
+    }
+
+    // At constant speed, the switching plant's period-mean current equals the averaged
+    // plant's closed-form RL average (both derived from the same circuit, one by events,
+    // one analytically), and the `ideal` average is ≈ 5 % higher at duty 0.7.
+    #[test]
+    fn period_mean_current_matches_closed_form() {
+        let m = model();
+        let s0 = MechState {
+            phi: 0.0,
+            omega: 100.0,
+        };
+        let cmd = DriveCommand::Drive { duty: 0.7 };
+        let mut sw = SwitchingPlant::new(m, s0, 5e-6);
+        let mut av = AveragedPlant::new(m, s0, 500e-6, false);
+        let mut id = AveragedPlant::new(m, s0, 500e-6, true);
+        let mut r = Vec::new();
+        let a = sw.run_period(cmd, 500e-6, &[], &mut r).mean_current;
+        let b = av.run_period(cmd, 500e-6, &[], &mut r).mean_current;
+        let c = id.run_period(cmd, 500e-6, &[], &mut r).mean_current;
+        assert!((a / b - 1.0).abs() < 1e-6, "{a} vs {b}");
+        assert!(c / b > 1.04 && c / b < 1.06, "{c} vs {b}");
+        // Supply energy agrees too (drive plus the diode-clamp return).
+        let (ea, eb) = (sw.ledger().elec.supply, av.ledger().elec.supply);
+        assert!((ea / eb - 1.0).abs() < 1e-5, "{ea} vs {eb}");
+        assert!(sw.current() == 0.0, "current decayed to zero in coast");
+    }
+
+    // Coast after drive: samples in the diode clamp read the clamp, later ones float at
+    // the back-EMF (differential exact). Brake gives the braking current −K_e ω/R.
+    #[test]
+    fn terminals_through_a_period_and_brake() {
+        let m = model();
+        let s0 = MechState {
+            phi: 0.0,
+            omega: 100.0,
+        };
+        let mut sw = SwitchingPlant::new(m, s0, 5e-6);
+        let mut r = Vec::new();
+        let offs = [100e-6, 352e-6, 430e-6];
+        sw.run_period(DriveCommand::Drive { duty: 0.7 }, 500e-6, &offs, &mut r);
+        assert_eq!(r.len(), 3);
+        assert_eq!((r[0].v1, r[0].v2), (15.0, 0.0));
+        assert!((r[1].v1 + 0.8).abs() < 1e-12 && (r[1].v2 - 15.8).abs() < 1e-12);
+        assert!((r[2].v1 - r[2].v2 - 0.0157 * r[2].omega).abs() < 1e-9);
+        let mut br = SwitchingPlant::new(m, s0, 5e-6);
+        let res = br.run_period(DriveCommand::Brake, 500e-6, &[], &mut r);
+        let expect = -0.0157 * 100.0 / 9.0;
+        assert!(
+            (res.end_current / expect - 1.0).abs() < 1e-3,
+            "{}",
+            res.end_current
+        );
+        assert!(br.mech_state().omega < 100.0);
     }
 }

@@ -9,6 +9,9 @@ use crate::scenario::Scenario;
 use crate::sim::{simulate_with, RunOptions};
 use crate::stability::LinearModel;
 
+/// Largest grid [`sweep`] accepts.
+pub const MAX_POINTS: usize = 250_000;
+
 /// A `start:stop:n` range (inclusive, `n` points).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Range {
@@ -134,6 +137,14 @@ pub fn sweep(
     spec: &SweepSpec,
     progress: Option<&(dyn Fn(usize) + Sync)>,
 ) -> Result<Vec<SweepPoint>, SimError> {
+    let total = spec.mu.n.saturating_mul(spec.r3.n);
+    if total > MAX_POINTS {
+        return Err(SimError::invalid(
+            "--mu × --r3",
+            format!("{} × {} = {total} points", spec.mu.n, spec.r3.n),
+            format!("must be at most {MAX_POINTS} grid points"),
+        ));
+    }
     let mut points = Vec::new();
     for r3 in spec.r3.values() {
         for mu in spec.mu.values() {
