@@ -231,6 +231,18 @@ impl RlStep {
         }
     }
 
+    /// Amplitude `C` of the decaying exponential (A).
+    #[must_use]
+    pub fn transient(&self) -> f64 {
+        self.c
+    }
+
+    /// The current the step tends to at its start, `A` (A).
+    #[must_use]
+    pub fn steady(&self) -> f64 {
+        self.a
+    }
+
     /// `i(t)` (A).
     #[inline]
     #[must_use]

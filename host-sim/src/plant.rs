@@ -450,10 +450,14 @@ impl SwitchingPlant {
                 left -= h;
                 continue;
             }
-            let mut h = left.min(h_lim);
             let a0 = m.mech.accel(self.s, kt * self.i);
             let v = top.winding_voltage(emf, &m.bridge);
             let step = RlStep::new(&m.motor, v, self.i, emf, ke * a0);
+            // Once the exponential transient has died out the current is smooth (the
+            // back-EMF ramp only): allow steps up to 4× longer.
+            let settled = matches!(top, Topology::Driven { .. })
+                && step.transient().abs() < 1e-3 * step.steady().abs().max(1e-3);
+            let mut h = left.min(if settled && !near { 4.0 * h_lim } else { h_lim });
             let mut to_zero = false;
             if let Topology::DiodeClamp { .. } = top {
                 if self.i != 0.0 {
@@ -497,6 +501,66 @@ impl SwitchingPlant {
         charge
     }
 
+    /// From `t0` to the period end the bridge floats (coast, zero current): larger RK4
+    /// steps, with the samples read at Hermite-interpolated speeds instead of splitting
+    /// the steps at every sample instant.
+    fn float_to_end(
+        &mut self,
+        t0: f64,
+        period: f64,
+        offsets: &[f64],
+        readings: &mut Vec<TerminalReading>,
+    ) {
+        let m = self.m;
+        let clamp = m.bridge.supply_v + 2.0 * m.bridge.diode_drop_v;
+        let mut t = t0;
+        let mut k = 0;
+        while t < period - 1e-13 {
+            let h_max = if m.mech.near_stop(self.s, 0.15) {
+                10e-6
+            } else {
+                self.h_float
+            };
+            let h = (period - t).min(h_max);
+            let s0 = self.s;
+            let a0 = m.mech.accel(s0, 0.0);
+            m.mech
+                .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, _| 0.0);
+            let a1 = m.mech.accel(self.s, 0.0);
+            while let Some(&o) = offsets.get(k) {
+                let o = o.clamp(0.0, period);
+                if o > t + h + 1e-15 {
+                    break;
+                }
+                let w = hermite(s0.omega, a0, self.s.omega, a1, h, (o - t).clamp(0.0, h));
+                let emf = m.motor.ke * w;
+                let (v1, v2) = terminal_voltages(
+                    if emf.abs() > clamp {
+                        Topology::DiodeClamp {
+                            sign: -emf.signum(),
+                        }
+                    } else {
+                        Topology::Float
+                    },
+                    emf,
+                    &m.bridge,
+                    m.divider_reference_v,
+                );
+                readings.push(TerminalReading {
+                    offset: o,
+                    v1,
+                    v2,
+                    omega: w,
+                });
+                k += 1;
+            }
+            t += h;
+        }
+        for &o in &offsets[k.min(offsets.len())..] {
+            readings.push(self.read(BridgeState::Coast, o.clamp(0.0, period)));
+        }
+    }
+
     fn read(&self, state: BridgeState, offset: f64) -> TerminalReading {
         let emf = self.m.motor.ke * self.s.omega;
         let top = Topology::of(state, self.i, emf, &self.m.bridge);
@@ -529,6 +593,23 @@ impl Plant for SwitchingPlant {
         let mut edge_done = !(edge > 0.0 && edge < period);
         // Walk the events in time order: samples, the ON→COAST edge, the period end.
         loop {
+            // Floating for the rest of the period: one fast path for all its samples.
+            if t >= edge
+                && self.i == 0.0
+                && matches!(cmd.bridge_at(t, period), BridgeState::Coast)
+                && matches!(
+                    Topology::of(
+                        BridgeState::Coast,
+                        0.0,
+                        self.m.motor.ke * self.s.omega,
+                        &self.m.bridge
+                    ),
+                    Topology::Float
+                )
+            {
+                self.float_to_end(t, period, &offsets[k.min(offsets.len())..], readings);
+                break;
+            }
             let next_edge = if edge_done { period } else { edge };
             let (target, is_sample) = match offsets.get(k) {
                 Some(&o) if o.clamp(0.0, period) <= next_edge => (o.clamp(0.0, period), true),
