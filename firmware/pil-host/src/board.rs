@@ -46,7 +46,9 @@ pub struct QemuOptions {
 pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, String> {
     let pwm = want.pwm_hz();
     if pwm.fract() != 0.0 || !(1.0..=1e6).contains(&pwm) {
-        return Err(format!("control.pwm_hz = {pwm}: the firmware needs a whole number"));
+        return Err(format!(
+            "control.pwm_hz = {pwm}: the firmware needs a whole number"
+        ));
     }
     let kinds = [
         CommandKind::SetDsa {
@@ -80,7 +82,11 @@ pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, St
         bytes.extend_from_slice(&wire[..n]);
     }
     if bytes.len() > pil::MAX_SETUP_COMMAND_BYTES {
-        return Err(format!("{} setup bytes, the board takes at most {}", bytes.len(), pil::MAX_SETUP_COMMAND_BYTES));
+        return Err(format!(
+            "{} setup bytes, the board takes at most {}",
+            bytes.len(),
+            pil::MAX_SETUP_COMMAND_BYTES
+        ));
     }
 
     // The host run of the same bytes through the same decoder and command path.
@@ -112,8 +118,8 @@ pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, St
 /// The QEMU board in PIL mode.
 pub struct QemuBoard {
     child: Child,
-    down: File,
-    up: File,
+    /// The pipes; `None` once closed by [`QemuBoard::finish`].
+    pipes: Option<(File, File)>,
     /// The board's ready message.
     pub ready: Ready,
     /// SysTick counts of every tick's control-path call.
@@ -201,10 +207,10 @@ impl QemuBoard {
                 }
             }
         };
+        // From here on, dropping `board` on an error stops QEMU.
         let mut board = QemuBoard {
             child,
-            down,
-            up,
+            pipes: Some((down, up)),
             ready: Ready {
                 accepted: 0,
                 rejected: 0,
@@ -238,28 +244,27 @@ impl QemuBoard {
     }
 
     fn send(&mut self, b: &[u8]) -> Result<(), String> {
-        self.down
-            .write_all(b)
+        let (down, _) = self.pipes.as_mut().ok_or("pipes closed")?;
+        down.write_all(b)
             .map_err(|e| format!("write pil-down: {e} (QEMU gone?)"))
     }
 
     fn recv(&mut self, b: &mut [u8]) -> Result<(), String> {
-        self.up
-            .read_exact(b)
+        let (_, up) = self.pipes.as_mut().ok_or("pipes closed")?;
+        up.read_exact(b)
             .map_err(|e| format!("read pil-up: {e} (QEMU gone?)"))
     }
 
-    /// Waits for QEMU to exit after the last period; its exit status must be success.
+    /// Closes the pipes and waits for QEMU to exit after the last period; its exit status
+    /// must be success. Returns the SysTick counts of every tick.
     pub fn finish(mut self) -> Result<Vec<u32>, String> {
-        drop(self.down);
-        drop(self.up);
+        self.pipes = None;
         let started = Instant::now();
         loop {
             match self.child.try_wait() {
-                Ok(Some(st)) if st.success() => return Ok(self.tick_counts),
+                Ok(Some(st)) if st.success() => return Ok(std::mem::take(&mut self.tick_counts)),
                 Ok(Some(st)) => return Err(format!("QEMU exited with {st}")),
                 Ok(None) if started.elapsed() > Duration::from_secs(30) => {
-                    let _ = self.child.kill();
                     return Err("QEMU did not exit after the last period".into());
                 }
                 Ok(None) => std::thread::sleep(Duration::from_millis(5)),
@@ -267,11 +272,16 @@ impl QemuBoard {
             }
         }
     }
+}
 
-    /// Stops QEMU after a failure.
-    pub fn kill(mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+impl Drop for QemuBoard {
+    /// Stops QEMU if it is still running (a failed or abandoned run).
+    fn drop(&mut self) {
+        self.pipes = None;
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
     }
 }
 

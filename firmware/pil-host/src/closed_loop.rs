@@ -107,7 +107,9 @@ pub fn to_drive(c: BridgeCommand) -> DriveCommand {
 
 /// Periods a scenario runs (as `dsa_sim::simulate` counts them).
 pub fn n_periods(s: &Scenario) -> u64 {
-    (s.get_f64("sim.duration_s") / s.period_s()).round().max(1.0) as u64
+    (s.get_f64("sim.duration_s") / s.period_s())
+        .round()
+        .max(1.0) as u64
 }
 
 /// Runs the scenario's plant closed around `ctl`. With `record`, every period's tick input

@@ -98,15 +98,7 @@ fn main() -> ExitCode {
             dir,
             qemu,
             csv,
-        } => pil(
-            &s,
-            &QemuOptions {
-                qemu,
-                kernel,
-                dir,
-            },
-            csv.as_deref(),
-        ),
+        } => pil(&s, &QemuOptions { qemu, kernel, dir }, csv.as_deref()),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -129,7 +121,8 @@ fn scenario(a: &ScenarioArgs) -> Result<Scenario, String> {
         s.set_f64("sim.duration_s", d).map_err(|e| e.to_string())?;
         // The analysis window only feeds host-sim's summary; keep it inside the run.
         let w = s.get_f64("sim.analysis_window_s").min(d);
-        s.set_f64("sim.analysis_window_s", w).map_err(|e| e.to_string())?;
+        s.set_f64("sim.analysis_window_s", w)
+            .map_err(|e| e.to_string())?;
     }
     for kv in &a.set {
         let (k, v) = kv
@@ -192,7 +185,10 @@ fn record(a: &ScenarioArgs, out: &PathBuf) -> Result<(), String> {
     let (reference, _) = reference(&s)?;
     let mut recs: Vec<StimulusRecord> = Vec::new();
     let trace = closed_loop::run(&s, &mut LocalCore::new(&s)?, Some(&mut recs))?;
-    check_identical("recording loop vs dsa_sim::simulate", &compare(&reference, &trace))?;
+    check_identical(
+        "recording loop vs dsa_sim::simulate",
+        &compare(&reference, &trace),
+    )?;
     let hdr = StimulusHeader {
         n_periods: recs.len() as u32,
         pwm_hz: pwm as u32,
@@ -204,7 +200,11 @@ fn record(a: &ScenarioArgs, out: &PathBuf) -> Result<(), String> {
         samples += usize::from(r.count);
     }
     std::fs::write(out, &bytes).map_err(|e| format!("{}: {e}", out.display()))?;
-    let driving = trace.bridge_mode.iter().filter(|&&m| m == 1 || m == 2).count();
+    let driving = trace
+        .bridge_mode
+        .iter()
+        .filter(|&&m| m == 1 || m == 2)
+        .count();
     let amp = trace
         .phi
         .iter()
@@ -245,14 +245,14 @@ fn pil(a: &ScenarioArgs, q: &QemuOptions, csv: Option<&std::path::Path>) -> Resu
             "the board's dSA biquad {:?} differs from the host's {hb:?}",
             board.ready.biquad
         );
-        board.kill();
+        drop(board); // stops QEMU
         return Err(msg);
     }
     let loop_start = Instant::now();
     let trace = match closed_loop::run(&s, &mut board, None) {
         Ok(t) => t,
         Err(e) => {
-            board.kill();
+            drop(board); // stops QEMU
             return Err(format!("PIL loop: {e}"));
         }
     };
@@ -268,7 +268,11 @@ fn pil(a: &ScenarioArgs, q: &QemuOptions, csv: Option<&std::path::Path>) -> Resu
     if let Some(p) = csv {
         write_csv(p, &trace, &instr)?;
     }
-    let driving = trace.bridge_mode.iter().filter(|&&m| m == 1 || m == 2).count();
+    let driving = trace
+        .bridge_mode
+        .iter()
+        .filter(|&&m| m == 1 || m == 2)
+        .count();
     let amp = trace
         .phi
         .iter()

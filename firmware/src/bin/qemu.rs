@@ -82,8 +82,8 @@ fn run_pil() -> Result<(), &'static str> {
     let mut out = hio::hstdout().map_err(|_| "no semihosting stdout")?;
     let counts_per_kinstr = start_systick()?;
     // The host opens pil-down for writing, then pil-up for reading: same order here.
-    let down = semihost::File::open(pil::DOWN_PIPE, semihost::MODE_RB)
-        .ok_or("cannot open pil-down")?;
+    let down =
+        semihost::File::open(pil::DOWN_PIPE, semihost::MODE_RB).ok_or("cannot open pil-down")?;
     let up = semihost::File::open(pil::UP_PIPE, semihost::MODE_WB).ok_or("cannot open pil-up")?;
 
     let mut hdr = [0u8; pil::SETUP_LEN];
