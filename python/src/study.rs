@@ -44,7 +44,7 @@ fn check_axis(name: &str, v: &[f64]) -> PyResult<()> {
 /// arrays indexed `[i_r3, j_mu]`: `frequency_hz` (NaN where not oscillating),
 /// `amplitude_deg`, `converged`, `oscillating`, `growth_per_s`, `max_real_eigenvalue`,
 /// `electrical_w`; and per r3 the linear threshold `mu_threshold_linear` (NaN: unstable
-/// for every μ > 0). `threads=None` uses rayon's global pool (all cores).
+/// for every μ > 0). `threads=None` uses one thread per core (or `RAYON_NUM_THREADS`).
 #[pyfunction]
 #[pyo3(signature = (scenario, mu, r3, overrides = None, threads = None))]
 pub fn sweep<'py>(
@@ -63,31 +63,25 @@ pub fn sweep<'py>(
         .iter()
         .flat_map(|r| mu.iter().map(move |m| (*m, *r)))
         .collect();
-    let pool = match threads {
-        Some(0) => {
-            return Err(PyValueError::new_err(
-                "threads: must be a positive number of threads, or None for all cores",
-            ))
-        }
-        Some(n) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?,
-        ),
-        None => None,
-    };
+    if threads == Some(0) {
+        return Err(PyValueError::new_err(
+            "threads: must be a positive number of threads, or None for all cores",
+        ));
+    }
+    // A pool per call rather than rayon's global one: a process forked after a sweep (a
+    // fork-based ProcessPoolExecutor) would otherwise inherit a global pool whose threads
+    // do not exist in the child, and hang on its next sweep.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     let points: Vec<SweepPoint> = py
         .detach(|| {
-            let work = || {
+            pool.install(|| {
                 grid.par_iter()
                     .map(|(m, r)| point(&base, *m, *r))
                     .collect::<Result<Vec<_>, SimError>>()
-            };
-            match &pool {
-                Some(p) => p.install(work),
-                None => work(),
-            }
+            })
         })
         .py_err(py)?;
 

@@ -197,6 +197,8 @@ def sweep(
     r3: Iterable[float],
     scenario: ScenarioLike = None,
     *,
+    duration_s: float | None = None,
+    fidelity: str | None = None,
     executor: Executor | None = None,
     threads: int | None = None,
     rows_per_task: int = 1,
@@ -206,13 +208,14 @@ def sweep(
 
     Each point is a full closed-loop run, the same as ``dsa-sim sweep``. By default the
     points run in parallel on all cores (rayon) with the GIL released; ``threads=n``
-    uses a pool of ``n`` threads instead. ``executor`` (any
+    uses a pool of ``n`` threads instead. ``duration_s`` and ``fidelity`` act as in
+    :func:`simulate` (and as the CLI's options). ``executor`` (any
     ``concurrent.futures.Executor``: a process pool, a dask.distributed or Ray executor)
     receives one task per ``rows_per_task`` rows of r3; each task runs its rows with the
     extension's own parallelism on the worker.
     """
     base = scenario_ = _scenario(scenario)
-    flat = _flatten(sections)
+    flat = _run_overrides(base, duration_s, fidelity, None, sections)
     if flat:
         scenario_ = base.replace(flat)
     mu_a, r3_a = _axis("mu", mu), _axis("r3", r3)
