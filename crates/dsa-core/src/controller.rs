@@ -319,6 +319,11 @@ impl ControllerConfig {
     pub fn sync(&self) -> &SyncDriveConfig {
         &self.sync
     }
+    /// Periods without a valid estimate before [`Fault::EstimateLost`].
+    #[must_use]
+    pub fn max_stale_periods(&self) -> u16 {
+        self.max_stale_periods
+    }
     /// Stall guard settings.
     #[must_use]
     pub fn stall(&self) -> &StallGuardConfig {
@@ -768,7 +773,7 @@ mod tests {
             let o = c.tick(&i);
             if k < 20 {
                 assert_eq!(o.fault, None, "tick {k}");
-                assert_eq!(o.duty, 0.7);
+                assert!((o.duty - 0.7).abs() < 1e-6);
             } else {
                 assert_eq!(o.fault, Some(Fault::Stall), "tick {k}");
                 assert_eq!(o.command, BridgeCommand::Coast);

@@ -83,7 +83,7 @@ impl SyncDriveState {
     /// The duty `A·sin(phase + phase_rad)` at the current phase.
     #[must_use]
     pub fn duty(&self, cfg: &SyncDriveConfig) -> f32 {
-        cfg.amplitude * libm::sinf(self.phase + cfg.phase_rad)
+        cfg.amplitude * sin_f32(self.phase + cfg.phase_rad)
     }
 
     /// Advances the phase by one period without evaluating the sine.
@@ -100,9 +100,58 @@ impl SyncDriveState {
     }
 }
 
+/// `sin(x)` in pure `f32` for `|x| ≤ 1e4`: reduction to `[−π, π]` by the nearest multiple
+/// of 2π, folding to `[−π/2, π/2]`, then the odd Taylor polynomial to `x¹¹` (truncation
+/// error `(π/2)¹³/13! ≈ 6e-8`). The reduction costs `|x|·2⁻²⁴` of absolute phase error
+/// (6e-5 rad at |x| = 1000): irrelevant for a duty command. No `f64` anywhere, so the
+/// Cortex-M4F evaluates it in its single-precision FPU (libm's `sinf` reduces in `f64`,
+/// which is soft-float there), and host and target compute the same bits.
+#[must_use]
+pub fn sin_f32(x: f32) -> f32 {
+    use core::f32::consts::{FRAC_PI_2, PI};
+    if !x.is_finite() {
+        return 0.0;
+    }
+    let n = libm::floorf(x * (1.0 / TAU) + 0.5);
+    let mut r = x - n * TAU;
+    if r > FRAC_PI_2 {
+        r = PI - r;
+    } else if r < -FRAC_PI_2 {
+        r = -PI - r;
+    }
+    let r2 = r * r;
+    let p = -1.0 / 39_916_800.0;
+    let p = 1.0 / 362_880.0 + r2 * p;
+    let p = -1.0 / 5040.0 + r2 * p;
+    let p = 1.0 / 120.0 + r2 * p;
+    let p = -1.0 / 6.0 + r2 * p;
+    let p = 1.0 + r2 * p;
+    r * p
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // sin_f32 against f64 sin over ±20 rad and at large phases: f32 rounding of the
+    // reduced argument and the polynomial (≈ 1.5e-7) plus |n|·1.75e-7 from 2π rounded to
+    // f32 (n ≤ 3 up to |x| = 20): within 7e-7 (measured 4.4e-7); beyond, within the
+    // reduction error |x|·1.2e-7.
+    #[test]
+    fn sin_f32_matches_f64() {
+        let mut worst = 0.0f64;
+        for i in -20_000..=20_000 {
+            let x = i as f32 * 1e-3;
+            let e = (f64::from(sin_f32(x)) - libm::sin(f64::from(x))).abs();
+            worst = worst.max(e);
+        }
+        assert!(worst < 7e-7, "{worst}");
+        for x in [100.0f32, 999.9, -537.25] {
+            let e = (f64::from(sin_f32(x)) - libm::sin(f64::from(x))).abs();
+            assert!(e < f64::from(x.abs()) * 1.2e-7, "{x}: {e}");
+        }
+        assert_eq!(sin_f32(f32::NAN), 0.0);
+    }
 
     // Over many periods the accumulated phase equals 2π f t mod 2π (computed in f64),
     // within f32 accumulation error (1e-3 rad after 10^5 periods).
