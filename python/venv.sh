@@ -15,4 +15,9 @@ if [ ! -f "$STAMP" ] || [ "$(cat "$STAMP")" != "$DEPS" ]; then
     echo "$DEPS" > "$STAMP"
 fi
 # maturin sets PYO3_BUILD_EXTENSION_MODULE and reuses the workspace's target/ directory.
-(cd "$ROOT/python" && maturin develop --release --quiet)
+# Its log is shown only when the build fails.
+if ! (cd "$ROOT/python" && maturin develop --release --quiet) > "$VENV/maturin.log" 2>&1; then
+    cat "$VENV/maturin.log" >&2
+    echo "python: maturin develop failed (log above)" >&2
+    exit 1
+fi

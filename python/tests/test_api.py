@@ -136,11 +136,11 @@ def test_gil_is_released_during_simulate():
     th.start()
     try:
         t0 = time.perf_counter()
-        dsa_wing.simulate(duration_s=8.0, fidelity="averaged", record=False)
+        dsa_wing.simulate(duration_s=120.0, record=False)  # ≈ 0.1–0.2 s of work
         t1 = time.perf_counter()
     finally:
         stop.set()
         th.join()
     during = [t for t in ticks if t0 < t < t1]
-    assert t1 - t0 > 0.01
+    assert t1 - t0 > 0.02
     assert len(during) >= 3, (t1 - t0, len(during))

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# `make demo`, figure step: the paper's Fig. 3A,B heatmaps as out/fig3ab.png, next to
+# out/nominal.mcap (which it reads back as a check that logs and runs analyse alike).
+# Idempotent: reuses .venv and cargo's target/ (see python/venv.sh).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+source python/venv.sh
+mkdir -p out
+SCEN=()
+if [ -f scenarios/nominal.toml ]; then
+    SCEN=(--scenario scenarios/nominal.toml)
+fi
+echo "== Fig. 3A,B: (μ, r3) heatmaps with the linear threshold → out/fig3ab.png"
+python -m dsa_wing.figures --out out --only fig3ab "${SCEN[@]}"
+if [ -f out/nominal.mcap ]; then
+    python - <<'PY'
+import dsa_wing
+log = dsa_wing.read_mcap("out/nominal.mcap")
+s = log.summary()
+print(f"out/nominal.mcap read back: {len(log)} periods, {s['frequency_hz']:.2f} Hz, "
+      f"{s['amplitude_deg']:.1f}° half amplitude, max |φ| {abs(log.phi).max() * 57.29578:.1f}°")
+PY
+fi
