@@ -90,9 +90,10 @@ def main() -> int:
         res["scipy_sampled_sweep_points_run"] = len(pts)
     f_cont = np.array([c[0] for c in cont]).reshape(sw.frequency_hz.shape)
     both = sw.oscillating & np.isfinite(f_cont)
-    dev = np.nanmax(np.abs(f_cont[both] / sw.frequency_hz[both] - 1)) if both.any() else float("nan")
-    print(f"20×20 sweep of 2 s runs on {workers} cores "
-          f"(continuous scipy vs simulator: max frequency deviation {100 * dev:.1f} % where both oscillate)")
+    dev = np.abs(f_cont[both] / sw.frequency_hz[both] - 1) if both.any() else np.array([np.nan])
+    print(f"20×20 sweep of 2 s runs on {workers} cores (continuous scipy vs simulator, where both "
+          f"oscillate: median frequency deviation {100 * np.median(dev):.1f} %, largest "
+          f"{100 * dev.max():.1f} % near the onset, where the RL drive average differs from the ideal one)")
     print(f"  dsa_wing.sweep              {res['rust_sweep_s']:9.3f} s")
     print(f"  scipy continuous            {res['scipy_continuous_sweep_s']:9.1f} s")
     scaled = "" if a.full else f" (scaled from {len(pts)} points)"

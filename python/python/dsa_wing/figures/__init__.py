@@ -77,6 +77,12 @@ def fig3ab(
     nominal point of the scenario (μ = 125, r3 = 60 s⁻¹ by default); the inset of B shows
     the eigenvalues of the linearised loop there. Pass ``result`` to plot an existing
     sweep. Returns the path written.
+
+    The linear threshold assumes the drive torque is linear in the duty near rest (the
+    ideal PWM average); with the default exact RL period average (``sim.averaged_model =
+    "rl"``) a small duty barely raises the winding current within its on-time, so the
+    observed onset lies to the right of the curve. ``scenario=dsa_wing.scenario(sim=
+    {"averaged_model": "ideal"})`` shows the onset on the curve.
     """
     plt = _pyplot()
     sc = _api.scenario(scenario)
