@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `make demo`, figure step: the paper's Fig. 3A,B heatmaps as out/fig3ab.png, next to
-# out/nominal.mcap (which it reads back as a check that logs and runs analyse alike).
+# out/nominal.mcap (which it reads back as a check that logs and runs analyse alike), and
+# Figs. 3C,D and 3F as out/fig3cd.png, out/fig3f.png.
 # Idempotent: reuses .venv and cargo's target/ (see python/venv.sh).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -11,8 +12,8 @@ SCEN=()
 if [ -f scenarios/nominal.toml ]; then
     SCEN=(--scenario scenarios/nominal.toml)
 fi
-echo "== Fig. 3A,B: (μ, r3) heatmaps with the linear threshold → out/fig3ab.png"
-python -m dsa_wing.figures --out out --only fig3ab "${SCEN[@]}"
+echo "== Fig. 3A,B (μ, r3) heatmaps with the linear threshold, 3C,D line sweeps, 3F beam → out/"
+python -m dsa_wing.figures --out out "${SCEN[@]}"
 if [ -f out/nominal.mcap ]; then
     python - <<'PY'
 import dsa_wing

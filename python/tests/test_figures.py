@@ -27,6 +27,7 @@ def test_fig3ab_from_a_given_sweep(tmp_path):
 def test_line_sweeps_and_beam(tmp_path):
     assert _is_png(figures.fig3cd(tmp_path / "cd.png", mu=[60, 125, 200], r3=[30, 60, 120]))
     assert _is_png(figures.fig3f(tmp_path / "f.png", inertia_g_mm2=[612, 854]))
+    assert figures.scenario_path("fig3f_inertia_beam").endswith("scenarios/fig3f_inertia_beam.toml")
     assert figures.resonance_hz() == np.sqrt(12.9e-3 / 1141e-9) / (2 * np.pi)
 
 

@@ -7,8 +7,9 @@ the linear stability analysis for threshold curves and eigenvalues) and writes o
   the linear Hopf threshold μ_c(r3), the nominal point (star) and the eigenvalues of the
   linearised loop there (inset).
 - :func:`fig3cd` — Fig. 3C,D: μ sweep at r3 = 60 s⁻¹ and r3 sweep at μ = 125.
-- :func:`fig3f` — Fig. 3F: inertial beam instead of the wing (no aerodynamic drag), load
-  inertia 612–854 g·mm²: emergent frequency against the mechanical resonance.
+- :func:`fig3f` — Fig. 3F: inertial beam instead of the wing
+  (``scenarios/fig3f_inertia_beam.toml``), total inertia 612–854 g·mm²: emergent
+  frequency against the mechanical resonance.
 
 ``python -m dsa_wing.figures --out DIR`` writes all of them (``--only fig3ab`` for one,
 ``--quick`` for coarse grids). The collision (Fig. 4), coupling (Fig. 5) and damage
@@ -173,54 +174,79 @@ def fig3cd(
     return path
 
 
+def scenario_path(name: str) -> str:
+    """Path of the repository scenario ``scenarios/<name>.toml``: looked up in
+    ``$DSA_WING_SCENARIOS``, then in the checkout this package was built from (an
+    editable ``maturin develop`` install), then under the working directory."""
+    candidates = []
+    env = os.environ.get("DSA_WING_SCENARIOS")
+    if env:
+        candidates.append(os.path.join(env, f"{name}.toml"))
+    here = os.path.dirname(os.path.abspath(__file__))
+    for _ in range(6):
+        here = os.path.dirname(here)
+        candidates.append(os.path.join(here, "scenarios", f"{name}.toml"))
+    candidates.append(os.path.join(os.getcwd(), "scenarios", f"{name}.toml"))
+    for c in candidates:
+        if os.path.isfile(c):
+            return c
+    raise FileNotFoundError(
+        f"scenario {name!r} not found (looked in $DSA_WING_SCENARIOS, the source checkout "
+        f"and ./scenarios); pass scenario= explicitly"
+    )
+
+
 def fig3f(
     out: str | os.PathLike[str] = "fig3f.png",
     *,
     inertia_g_mm2: Sequence[float] | np.ndarray | None = None,
     scenario: ScenarioLike = None,
-    beam: Mapping[str, Mapping[str, Any]] | None = None,
     dpi: int = 150,
 ) -> str:
-    """Fig. 3F: an inertial beam in place of the wing, load inertia (on top of the
-    motor's) from 612 to 854 g·mm² by default. ``beam`` holds the section overrides that
-    turn the wing into the beam (default: no aerodynamic drag,
-    ``{"wing": {"drag_n_mm_s2_per_rad2": 0.0}}``). Plots the emergent frequency with the
-    resonance ``sqrt(k/I)/2π`` (dashed) and the half amplitude. The runs go through a
-    thread pool (the GIL is released while each simulates)."""
+    """Fig. 3F: an inertial beam in place of the wing, **total** shaft inertia (motor +
+    beam) from 612 to 854 g·mm² by default — the reading under which the paper's
+    "23 → 20.5 Hz" resonances fit k (docs/physics.md §8). The scenario defaults to the
+    repository's ``scenarios/fig3f_inertia_beam.toml`` (the beam's damping and start
+    are chosen there); each point sets ``wing.inertia_g_mm2 = total − motor.inertia_g_mm2``.
+    Plots the emergent frequency with the resonance ``sqrt(k/I)/2π`` (dashed) and the half
+    amplitude. The runs go through a thread pool (each releases the GIL)."""
     plt = _pyplot()
-    loads = np.linspace(612.0, 854.0, 9) if inertia_g_mm2 is None else np.asarray(inertia_g_mm2, float)
-    beam = {"wing": {"drag_n_mm_s2_per_rad2": 0.0}} if beam is None else beam
-    base = _api.scenario(scenario, **beam)
+    totals = np.linspace(612.0, 854.0, 9) if inertia_g_mm2 is None else np.asarray(inertia_g_mm2, float)
+    base = _api.scenario(scenario_path("fig3f_inertia_beam") if scenario is None else scenario)
+    motor = float(base["motor.inertia_g_mm2"])
+    if np.any(totals <= motor):
+        raise ValueError(f"inertia_g_mm2: the total inertia must exceed the motor's {motor:g} g·mm²")
 
-    def one(load: float) -> tuple[float, float, float, bool]:
-        run = _api.simulate(base, record=False, wing={"inertia_g_mm2": float(load)})
-        s = run.summary()
+    def one(total: float) -> tuple[float, float, float, bool]:
+        wing = {"inertia_g_mm2": float(total) - motor}
+        s = _api.simulate(base, record=False, wing=wing).summary()
         f = s["frequency_hz"]
         return (
             float("nan") if f is None else float(f),
             float(s["amplitude_deg"]),
-            resonance_hz(base, wing={"inertia_g_mm2": float(load)}),
+            resonance_hz(base, wing=wing),
             bool(s["oscillating"]),
         )
 
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as ex:
-        rows = list(ex.map(one, loads))
+        rows = list(ex.map(one, totals))
     f, a, fr, osc = (np.array(x) for x in zip(*rows))
     stop = float(base["wing.stop_deg"])
+    amp = np.where(osc, a, np.nan)
     fig, ax = plt.subplots(figsize=(6.2, 4.2), constrained_layout=True)
-    ax.plot(loads, f, "o-", color="C0", label="emergent frequency")
-    ax.plot(loads, fr, "--", color="C0", label="resonance √(k/I)/2π")
-    ax.set_xlabel("load inertia (g·mm², on top of the motor's)")
+    ax.plot(totals, f, "o-", color="C0", label="emergent frequency")
+    ax.plot(totals, fr, "--", color="C0", label="resonance √(k/I)/2π")
+    ax.set_xlabel("total shaft inertia I (g·mm², motor + beam)")
     ax.set_ylabel("frequency (Hz)", color="C0")
     ax2 = ax.twinx()
-    ax2.plot(loads, np.where(osc, a, np.nan), "s-", color="C3", label="half amplitude")
-    if np.nanmax(np.where(osc, a, np.nan), initial=0.0) >= stop:
+    ax2.plot(totals, amp, "s-", color="C3", label="half amplitude")
+    if np.nanmax(amp, initial=0.0) >= stop:
         ax2.axhline(stop, color="C3", ls=":", lw=1, label=f"stroke stop {stop:g}°")
     ax2.set_ylabel("half amplitude (°)", color="C3")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")
-    ax.set_title("Fig. 3F — inertial beam in place of the wing (no aero drag)", loc="left", fontsize=10)
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper center")
+    ax.set_title("Fig. 3F — inertial beam in place of the wing", loc="left", fontsize=10)
     path = _out(out)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
@@ -249,7 +275,9 @@ def write_all(
     quick: bool = False,
     scenario: ScenarioLike = None,
 ) -> list[str]:
-    """Writes the figures (all, or those named in ``only``) as ``DIR/<name>.png``."""
+    """Writes the figures (all, or those named in ``only``) as ``DIR/<name>.png``.
+    ``scenario`` is the base of the (μ, r3) figures 3A–D; Fig. 3F always uses its beam
+    scenario."""
     names = list(FIGURES) if not only else list(only)
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
@@ -257,5 +285,7 @@ def write_all(
     paths = []
     for n in names:
         opts = dict(QUICK[n]) if quick else {}
-        paths.append(FIGURES[n](os.path.join(os.fspath(out_dir), f"{n}.png"), scenario=scenario, **opts))
+        if n != "fig3f":
+            opts["scenario"] = scenario
+        paths.append(FIGURES[n](os.path.join(os.fspath(out_dir), f"{n}.png"), **opts))
     return paths

@@ -17,7 +17,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--only", nargs="+", choices=sorted(FIGURES), help="figures to write")
     p.add_argument("--quick", action="store_true", help="coarse grids (seconds, not minutes)")
-    p.add_argument("--scenario", help="scenario TOML to start from (default robot if omitted)")
+    p.add_argument("--scenario", help="base scenario TOML of Figs. 3A-D (default robot if omitted)")
     a = p.parse_args(argv)
     for name in a.only or list(FIGURES):
         t0 = time.perf_counter()
