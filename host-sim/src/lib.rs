@@ -27,9 +27,14 @@
 pub mod adc;
 pub mod analysis;
 pub mod calibrate;
+pub mod collision;
+pub mod contact;
+pub mod coupling;
 pub mod error;
+pub mod force_sensor;
 pub mod mcap_out;
 pub mod motor;
+pub mod pair;
 pub mod params;
 pub mod plant;
 pub mod scenario;

@@ -7,6 +7,8 @@
 //!             --out grid.csv
 //! dsa-sim stability [SCENARIO.toml] [--set key=value]... [--json]
 //! dsa-sim calibrate [SCENARIO.toml] [--points N] [--out table.toml] [--json]
+//! dsa-sim collisions [SCENARIO.toml] --angles-deg 67.5,45,22.5,0,-22.5 --out fig4.csv
+//! dsa-sim pair [SCENARIO.toml] [--set key=value]... [--out pair.mcap] [--json]
 //! dsa-sim keys
 //! ```
 //!
@@ -108,6 +110,28 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Paper Fig. 4: obstacle-angle sweep, dSA and synchronous drive, to a CSV.
+    Collisions {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Obstacle angles φ* (°), comma separated.
+        #[arg(long = "angles-deg", value_delimiter = ',', allow_hyphen_values = true)]
+        angles_deg: Vec<f64>,
+        /// CSV output path.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Paper Fig. 5: two wings, each with its own controller, coupled by crossed strings.
+    Pair {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Write both wings as MCAP (`/left/...`, `/right/...`, `/coupling/strings`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object instead of the human summary.
         #[arg(long)]
         json: bool,
     },
@@ -383,6 +407,62 @@ fn run(cli: Cli) -> Result<(), SimError> {
                     fit.samples, fit.rms_residual_rad_s, fit.linear_ke_v_s_per_rad, fit.status
                 );
                 print!("{}", fit.to_toml());
+            }
+        }
+        Cmd::Collisions { s, angles_deg, out } => {
+            let base = load(&s)?;
+            let sw = dsa_sim::collision::collision_sweep(&base, &angles_deg)?;
+            let tmp = out.with_extension("csv.partial");
+            std::fs::write(&tmp, sw.to_csv())
+                .and_then(|()| std::fs::rename(&tmp, &out))
+                .map_err(|e| SimError::Io {
+                    path: out.display().to_string(),
+                    source: e,
+                })?;
+            println!(
+                "unobstructed dSA {:.2} Hz, {:.1}° (synchronous drive at that frequency)",
+                sw.free_frequency_hz, sw.free_amplitude_deg
+            );
+            print!("{}", sw.to_csv());
+        }
+        Cmd::Pair { s, out, json } => {
+            let sc = load(&s)?;
+            let r = dsa_sim::pair::simulate_pair(
+                &sc,
+                &RunOptions {
+                    record: out.is_some(),
+                    progress: None,
+                },
+            )?;
+            if let Some(path) = &out {
+                dsa_sim::mcap_out::write_pair_mcap(&r, path)?;
+            }
+            let sm = &r.summary;
+            if json {
+                let text = serde_json::to_string_pretty(sm)
+                    .map_err(|e| SimError::Request(e.to_string()))?;
+                println!("{text}");
+            } else {
+                let f =
+                    |x: Option<f64>| x.map_or_else(|| "—".to_string(), |f| format!("{f:.2} Hz"));
+                println!("coupled       {}", sm.coupled);
+                println!(
+                    "left          {}, {:.1}°",
+                    f(sm.left.frequency_hz),
+                    sm.left.amplitude_deg
+                );
+                println!(
+                    "right         {}, {:.1}°",
+                    f(sm.right.frequency_hz),
+                    sm.right.amplitude_deg
+                );
+                println!(
+                    "phase φ2−φ1   {:.1}° (before the switch {:.1}°), asymmetry {:.3}, max stretch {:.3} mm",
+                    sm.phase_difference_deg,
+                    sm.phase_difference_before_switch_deg,
+                    sm.asymmetry,
+                    sm.max_stretch_mm
+                );
             }
         }
         Cmd::Keys => {

@@ -18,6 +18,7 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions};
 
 use crate::error::SimError;
+use crate::pair::PairRun;
 use crate::scenario::Value;
 use crate::sim::Run;
 use crate::units::to_deg;
@@ -99,11 +100,25 @@ fn mcap_err(e: mcap::McapError) -> SimError {
     SimError::Mcap(e.to_string())
 }
 
+/// Fields of the contact topic `/<wing>/contact` (runs with an obstacle only).
+pub const CONTACT_FIELDS: &[&str] = &["force_n", "force_raw_n", "torque_n_mm"];
+/// Fields of the two-wing topic `/coupling/strings`.
+pub const STRINGS_FIELDS: &[&str] = &[
+    "stretch1_mm",
+    "stretch2_mm",
+    "torque_left_n_mm",
+    "torque_right_n_mm",
+];
+
 /// Counts of messages per topic that [`write_mcap`] writes for a run.
 #[must_use]
 pub fn expected_counts(run: &Run) -> BTreeMap<String, usize> {
+    wing_counts(run, WING)
+}
+
+fn wing_counts(run: &Run, wing: &str) -> BTreeMap<String, usize> {
     let per_period = run.trace.t.len();
-    TOPICS
+    let mut m: BTreeMap<String, usize> = TOPICS
         .iter()
         .map(|(t, _)| {
             let n = if *t == "terminals" {
@@ -111,20 +126,33 @@ pub fn expected_counts(run: &Run) -> BTreeMap<String, usize> {
             } else {
                 per_period
             };
-            (format!("/{WING}/{t}"), n)
+            (format!("/{wing}/{t}"), n)
         })
-        .collect()
+        .collect();
+    if !run.load.force_n.is_empty() {
+        m.insert(format!("/{wing}/contact"), run.load.force_n.len());
+    }
+    m
 }
 
-/// Writes a run's traces as MCAP to `path` (via `<path>.partial` and a rename).
-pub fn write_mcap(run: &Run, path: &Path) -> Result<(), SimError> {
+/// Counts of messages per topic that [`write_pair_mcap`] writes.
+#[must_use]
+pub fn expected_pair_counts(run: &PairRun) -> BTreeMap<String, usize> {
+    let mut m = wing_counts(&run.left, "left");
+    m.extend(wing_counts(&run.right, "right"));
+    if run.summary.coupled {
+        m.insert("/coupling/strings".to_string(), run.stretch_m.len());
+    }
+    m
+}
+
+fn via_partial(path: &Path, f: impl FnOnce(&Path) -> Result<(), SimError>) -> Result<(), SimError> {
     let tmp: PathBuf = {
         let mut s = path.as_os_str().to_owned();
         s.push(".partial");
         PathBuf::from(s)
     };
-    let result = write_to(run, &tmp);
-    match result {
+    match f(&tmp) {
         Ok(()) => std::fs::rename(&tmp, path).map_err(|e| SimError::Io {
             path: path.display().to_string(),
             source: e,
@@ -136,7 +164,64 @@ pub fn write_mcap(run: &Run, path: &Path) -> Result<(), SimError> {
     }
 }
 
-fn write_to(run: &Run, path: &Path) -> Result<(), SimError> {
+/// Writes a run's traces as MCAP to `path` (via `<path>.partial` and a rename).
+pub fn write_mcap(run: &Run, path: &Path) -> Result<(), SimError> {
+    via_partial(path, |tmp| {
+        let mut w = open(tmp)?;
+        let summary =
+            serde_json::to_string(&run.summary).map_err(|e| SimError::Mcap(e.to_string()))?;
+        write_meta(&mut w, &run.scenario, summary)?;
+        write_wing(&mut w, run, WING)?;
+        w.finish().map_err(mcap_err)?;
+        Ok(())
+    })
+}
+
+/// Writes a two-wing run as MCAP: every single-wing topic under `/left/...` and
+/// `/right/...`, and `/coupling/strings` when the strings are attached; the metadata
+/// holds the base scenario and the pair summary.
+pub fn write_pair_mcap(run: &PairRun, path: &Path) -> Result<(), SimError> {
+    via_partial(path, |tmp| {
+        let mut w = open(tmp)?;
+        let summary =
+            serde_json::to_string(&run.summary).map_err(|e| SimError::Mcap(e.to_string()))?;
+        write_meta(&mut w, &run.scenario, summary)?;
+        write_wing(&mut w, &run.left, "left")?;
+        write_wing(&mut w, &run.right, "right")?;
+        if run.summary.coupled {
+            let name = "dsa_wing.coupling_strings";
+            let sid = w
+                .add_schema(name, "jsonschema", schema(name, STRINGS_FIELDS).as_bytes())
+                .map_err(mcap_err)?;
+            let cid = w
+                .add_channel(sid, "/coupling/strings", "json", &BTreeMap::new())
+                .map_err(mcap_err)?;
+            for (k, (s, tq)) in run.stretch_m.iter().zip(&run.string_torque_n_m).enumerate() {
+                let t = run.left.trace.t.get(k).copied().unwrap_or(0.0);
+                let body = message(
+                    STRINGS_FIELDS,
+                    &[s[0] * 1e3, s[1] * 1e3, tq[0] * 1e3, tq[1] * 1e3],
+                );
+                w.write_to_known_channel(
+                    &MessageHeader {
+                        channel_id: cid,
+                        sequence: k as u32,
+                        log_time: ns(t),
+                        publish_time: ns(t),
+                    },
+                    body.as_bytes(),
+                )
+                .map_err(mcap_err)?;
+            }
+        }
+        w.finish().map_err(mcap_err)?;
+        Ok(())
+    })
+}
+
+type McapWriter = mcap::Writer<BufWriter<File>>;
+
+fn open(path: &Path) -> Result<McapWriter, SimError> {
     let io = |e: std::io::Error| SimError::Io {
         path: path.display().to_string(),
         source: e,
@@ -147,25 +232,12 @@ fn write_to(run: &Run, path: &Path) -> Result<(), SimError> {
         .chunk_size(Some(1 << 20))
         .profile("")
         .library(concat!("dsa-sim ", env!("CARGO_PKG_VERSION")));
-    let mut w = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
+    opts.create(BufWriter::new(file)).map_err(mcap_err)
+}
 
-    let mut channels = BTreeMap::new();
-    for (topic, fields) in TOPICS {
-        let name = format!("dsa_wing.{topic}");
-        let sid = w
-            .add_schema(&name, "jsonschema", schema(&name, fields).as_bytes())
-            .map_err(mcap_err)?;
-        let mut meta = BTreeMap::new();
-        meta.insert("wing".to_string(), WING.to_string());
-        let cid = w
-            .add_channel(sid, &format!("/{WING}/{topic}"), "json", &meta)
-            .map_err(mcap_err)?;
-        channels.insert(*topic, (cid, *fields));
-    }
-
-    // Scenario and summary as metadata.
+fn write_meta(w: &mut McapWriter, sc: &crate::Scenario, summary: String) -> Result<(), SimError> {
     let mut scenario = BTreeMap::new();
-    for (k, v) in run.scenario.values() {
+    for (k, v) in sc.values() {
         let text = match v {
             Value::Text(t) => t.clone(),
             other => other.to_string(),
@@ -177,46 +249,61 @@ fn write_to(run: &Run, path: &Path) -> Result<(), SimError> {
         metadata: scenario,
     })
     .map_err(mcap_err)?;
-    let summary = serde_json::to_string(&run.summary).map_err(|e| SimError::Mcap(e.to_string()))?;
     let mut sm = BTreeMap::new();
     sm.insert("summary_json".to_string(), summary);
-    sm.insert("scenario_toml".to_string(), run.scenario.to_toml());
+    sm.insert("scenario_toml".to_string(), sc.to_toml());
     w.write_metadata(&Metadata {
         name: "run".into(),
         metadata: sm,
     })
-    .map_err(mcap_err)?;
+    .map_err(mcap_err)
+}
+
+fn write_wing(w: &mut McapWriter, run: &Run, wing: &str) -> Result<(), SimError> {
+    let mut channels = BTreeMap::new();
+    let with_contact = !run.load.force_n.is_empty();
+    let contact = [("contact", CONTACT_FIELDS)];
+    let extra: &[(&str, &[&str])] = if with_contact { &contact } else { &[] };
+    for (topic, fields) in TOPICS.iter().chain(extra) {
+        let name = format!("dsa_wing.{topic}");
+        let sid = w
+            .add_schema(&name, "jsonschema", schema(&name, fields).as_bytes())
+            .map_err(mcap_err)?;
+        let mut meta = BTreeMap::new();
+        meta.insert("wing".to_string(), wing.to_string());
+        let cid = w
+            .add_channel(sid, &format!("/{wing}/{topic}"), "json", &meta)
+            .map_err(mcap_err)?;
+        channels.insert(*topic, (cid, *fields));
+    }
 
     let kt_n_mm = run.scenario.get_f64("motor.kt_n_mm_per_a");
     let tr = &run.trace;
     let sa = &run.samples;
     let mut seq = 0u32;
-    let mut put = |w: &mut mcap::Writer<BufWriter<File>>,
-                   topic: &str,
-                   t: f64,
-                   values: &[f64]|
-     -> Result<(), SimError> {
-        let (cid, fields) = channels[topic];
-        let body = message(fields, values);
-        seq = seq.wrapping_add(1);
-        w.write_to_known_channel(
-            &MessageHeader {
-                channel_id: cid,
-                sequence: seq,
-                log_time: ns(t),
-                publish_time: ns(t),
-            },
-            body.as_bytes(),
-        )
-        .map_err(mcap_err)
-    };
+    let mut put =
+        |w: &mut McapWriter, topic: &str, t: f64, values: &[f64]| -> Result<(), SimError> {
+            let (cid, fields) = channels[topic];
+            let body = message(fields, values);
+            seq = seq.wrapping_add(1);
+            w.write_to_known_channel(
+                &MessageHeader {
+                    channel_id: cid,
+                    sequence: seq,
+                    log_time: ns(t),
+                    publish_time: ns(t),
+                },
+                body.as_bytes(),
+            )
+            .map_err(mcap_err)
+        };
     // Interleave in time order: samples of period k precede its tick at t[k].
     let mut j = 0;
     for k in 0..tr.t.len() {
         while j < sa.t.len() && sa.t[j] <= tr.t[k] {
             let d = sa.v1[j] - sa.v2[j];
             put(
-                &mut w,
+                w,
                 "terminals",
                 sa.t[j],
                 &[sa.v1[j], sa.v2[j], d, sa.omega_true[j]],
@@ -225,7 +312,7 @@ fn write_to(run: &Run, path: &Path) -> Result<(), SimError> {
         }
         let t = tr.t[k];
         put(
-            &mut w,
+            w,
             "state",
             t,
             &[
@@ -236,7 +323,7 @@ fn write_to(run: &Run, path: &Path) -> Result<(), SimError> {
             ],
         )?;
         put(
-            &mut w,
+            w,
             "estimate",
             t,
             &[
@@ -246,9 +333,9 @@ fn write_to(run: &Run, path: &Path) -> Result<(), SimError> {
                 tr.omega_est[k] - tr.phi_dot[k],
             ],
         )?;
-        put(&mut w, "dsa", t, &[tr.tau_d[k], tr.u[k]])?;
+        put(w, "dsa", t, &[tr.tau_d[k], tr.u[k]])?;
         put(
-            &mut w,
+            w,
             "drive",
             t,
             &[
@@ -258,22 +345,30 @@ fn write_to(run: &Run, path: &Path) -> Result<(), SimError> {
             ],
         )?;
         put(
-            &mut w,
+            w,
             "motor",
             t,
             &[tr.current[k], tr.current_end[k], kt_n_mm * tr.current[k]],
         )?;
+        if with_contact {
+            let l = &run.load;
+            put(
+                w,
+                "contact",
+                t,
+                &[l.force_n[k], l.force_raw_n[k], l.torque_n_m[k] * 1e3],
+            )?;
+        }
     }
     while j < sa.t.len() {
         let d = sa.v1[j] - sa.v2[j];
         put(
-            &mut w,
+            w,
             "terminals",
             sa.t[j],
             &[sa.v1[j], sa.v2[j], d, sa.omega_true[j]],
         )?;
         j += 1;
     }
-    w.finish().map_err(mcap_err)?;
     Ok(())
 }

@@ -200,6 +200,18 @@ pub const KEYS: &[KeySpec] = &[
         50.0,
         "largest RK4 step of the switching fidelity while current flows (the RL current is exact within a step)",
     ),
+    word(
+        "sim.switch_mode",
+        &["none", "async", "sync", "off"],
+        "none",
+        "event: controller mode after sim.switch_time_s (none: no switch)",
+    ),
+    k(
+        "sim.switch_time_s",
+        real(0.0, 600.0),
+        0.0,
+        "event: time of the mode switch",
+    ),
     // --- wing
     k(
         "wing.inertia_g_mm2",
@@ -218,6 +230,12 @@ pub const KEYS: &[KeySpec] = &[
         real(0.0, 100.0),
         4.93e-4,
         "quadratic aero drag Γ (PHYSICS-NOTES §3, calibrated)",
+    ),
+    k(
+        "wing.cut_fraction",
+        real(0.0, 0.95),
+        0.0,
+        "wing damage: fraction c of the span cut off; wing inertia × (1−c)³, drag × (1−c)⁴ (uniform chord)",
     ),
     k(
         "wing.stop_deg",
@@ -576,6 +594,113 @@ pub const KEYS: &[KeySpec] = &[
         real(-36_000.0, 36_000.0),
         0.0,
         "synchronous drive phase",
+    ),
+    // --- obstacle (paper Fig. 4)
+    word(
+        "obstacle.mode",
+        &["none", "rigid"],
+        "none",
+        "rigid obstacle in the stroke path (penalty contact, contact.rs)",
+    ),
+    k(
+        "obstacle.angle_deg",
+        real(-90.0, 110.0),
+        22.5,
+        "obstacle angle φ*; blocks φ > φ* (negative: past the neutral position)",
+    ),
+    k(
+        "obstacle.t_on_s",
+        real(0.0, 600.0),
+        0.0,
+        "event: time the obstacle is put in place",
+    ),
+    k(
+        "obstacle.t_off_s",
+        real(0.0, 600.0),
+        600.0,
+        "event: time the obstacle is removed (> obstacle.t_on_s)",
+    ),
+    k(
+        "obstacle.stiffness_n_mm_per_rad",
+        pos(1e8),
+        1e5,
+        "contact stiffness k_o (< 1° penetration at the nominal impact speed)",
+    ),
+    k(
+        "obstacle.damping_n_mm_s_per_rad",
+        real(0.0, 1e6),
+        25.0,
+        "contact damping c_o (ζ ≈ 1.2 at the default inertia: a plastic impact, no rebound)",
+    ),
+    k(
+        "obstacle.lever_arm_mm",
+        pos(1000.0),
+        50.0,
+        "distance from the stroke axis to the contact point (force = torque / arm)",
+    ),
+    // --- force sensor
+    k(
+        "sensor.passband_hz",
+        pos(1e4),
+        24.0,
+        "Kaiser FIR passband edge (paper: 24 Hz)",
+    ),
+    k(
+        "sensor.stopband_db",
+        real(21.0, 200.0),
+        60.0,
+        "Kaiser FIR stopband attenuation (paper: 60 dB)",
+    ),
+    k(
+        "sensor.steepness",
+        Kind::Real {
+            min: 0.0,
+            max: 0.999,
+            min_open: true,
+        },
+        0.85,
+        "transition width Δf = (1 − steepness)(f_s/2 − f_p) (MATLAB lowpass default 0.85)",
+    ),
+    // --- two wings (paper Fig. 5)
+    word(
+        "coupling.strings",
+        &["none", "crossed"],
+        "crossed",
+        "two-wing runs: crossed coupling strings or uncoupled wings",
+    ),
+    k(
+        "coupling.arm_mm",
+        pos(100.0),
+        5.0,
+        "connector arm d (paper Table S1 not available; chosen, docs/physics.md §10)",
+    ),
+    k(
+        "coupling.half_spacing_mm",
+        pos(1000.0),
+        10.0,
+        "half the shaft spacing L (chosen, docs/physics.md §10)",
+    ),
+    k(
+        "coupling.stiffness_n_per_mm",
+        real(0.0, 1e4),
+        0.2,
+        "string stiffness k_c (chosen, docs/physics.md §10)",
+    ),
+    k(
+        "coupling.inertia_ratio",
+        Kind::Real {
+            min: 0.1,
+            max: 10.0,
+            min_open: false,
+        },
+        1.0,
+        "I1/I2: left wing's total inertia over the right's (the right keeps the scenario's)",
+    ),
+    k(
+        "coupling.phase_offset_deg",
+        real(-360.0, 360.0),
+        60.0,
+        "right wing's synchronous-drive phase minus the left's (paper: π/3)",
     ),
 ];
 

@@ -20,7 +20,7 @@
 //!   diode-clamp phase ends exactly at the current's zero crossing.
 
 use crate::motor::{terminal_voltages, BridgeParams, BridgeState, MotorParams, RlStep, Topology};
-use crate::wing::{MechEnergy, MechState, Mechanics};
+use crate::wing::{Load, MechEnergy, MechState, Mechanics};
 
 /// What the bridge is told to do for one PWM period.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,6 +137,8 @@ pub trait Plant {
     fn ledger(&self) -> Ledger;
     /// Stored energy: mechanical plus magnetic (J).
     fn stored_energy(&self) -> f64;
+    /// Attaches an external load to the shaft from now on (see [`crate::wing::Load`]).
+    fn set_load(&mut self, load: Load);
 }
 
 /// The physical pieces both fidelities share.
@@ -392,6 +394,10 @@ impl Plant for AveragedPlant {
     fn stored_energy(&self) -> f64 {
         self.m.mech.stored_energy(self.s)
     }
+
+    fn set_load(&mut self, load: Load) {
+        self.m.mech.load = load;
+    }
 }
 
 /// Switching fidelity, see the module docs.
@@ -645,6 +651,10 @@ impl Plant for SwitchingPlant {
     fn stored_energy(&self) -> f64 {
         self.m.mech.stored_energy(self.s) + 0.5 * self.m.motor.inductance * self.i * self.i
     }
+
+    fn set_load(&mut self, load: Load) {
+        self.m.mech.load = load;
+    }
 }
 
 #[cfg(test)]
@@ -663,6 +673,7 @@ mod tests {
                 stop_angle: 10.0,
                 stop_stiffness: 0.0,
                 stop_damping: 0.0,
+                load: crate::wing::Load::Free,
             },
             motor: MotorParams {
                 resistance: 9.0,

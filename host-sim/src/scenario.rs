@@ -25,7 +25,10 @@ use dsa_core::mapper::{MapperConfig, MappingMode};
 use dsa_core::sync_drive::SyncDriveConfig;
 
 use crate::adc::AdcParams;
+use crate::contact::Obstacle;
+use crate::coupling::CrossedStrings;
 use crate::error::{from_core, SimError};
+use crate::force_sensor::KaiserLowpass;
 use crate::motor::{BridgeParams, MotorParams};
 use crate::params::{spec, DefaultValue, KeySpec, Kind, KEYS};
 use crate::plant::PlantModel;
@@ -373,6 +376,27 @@ impl Scenario {
         if self.get_str("calibration.form") == "table" {
             self.calibration()?;
         }
+        let (on, off) = (
+            self.get_f64("obstacle.t_on_s"),
+            self.get_f64("obstacle.t_off_s"),
+        );
+        if off <= on {
+            return Err(SimError::invalid(
+                "obstacle.t_off_s",
+                off,
+                format!("must be > obstacle.t_on_s = {on}"),
+            ));
+        }
+        if self.get_f64("sensor.passband_hz") >= 0.5 * self.get_f64("control.pwm_hz") {
+            return Err(SimError::invalid(
+                "sensor.passband_hz",
+                self.get_f64("sensor.passband_hz"),
+                format!(
+                    "must be below the sensor's Nyquist frequency control.pwm_hz/2 = {}",
+                    0.5 * self.get_f64("control.pwm_hz")
+                ),
+            ));
+        }
         self.controller_config()?;
         Ok(())
     }
@@ -401,16 +425,69 @@ impl Scenario {
     #[must_use]
     pub fn mechanics(&self) -> Mechanics {
         let g = |k: &str| self.get_f64(k);
+        let keep = 1.0 - g("wing.cut_fraction");
         Mechanics {
-            inertia: (g("wing.inertia_g_mm2") + g("motor.inertia_g_mm2")) * G_MM2,
+            inertia: (g("wing.inertia_g_mm2") * keep.powi(3) + g("motor.inertia_g_mm2")) * G_MM2,
             stiffness: g("wing.stiffness_n_mm_per_rad") * N_MM,
-            drag: g("wing.drag_n_mm_s2_per_rad2") * N_MM,
+            drag: g("wing.drag_n_mm_s2_per_rad2") * keep.powi(4) * N_MM,
             viscous: g("motor.viscous_n_mm_s_per_rad") * N_MM,
             coulomb: g("motor.coulomb_n_mm") * N_MM,
             stop_angle: g("wing.stop_deg") * DEG,
             stop_stiffness: g("wing.stop_stiffness_n_mm_per_rad") * N_MM,
             stop_damping: g("wing.stop_damping_n_mm_s_per_rad") * N_MM,
+            load: crate::wing::Load::Free,
         }
+    }
+
+    /// The obstacle with its on and off times (s), if the scenario has one.
+    #[must_use]
+    pub fn obstacle(&self) -> Option<(Obstacle, f64, f64)> {
+        if self.get_str("obstacle.mode") != "rigid" {
+            return None;
+        }
+        let g = |k: &str| self.get_f64(k);
+        Some((
+            Obstacle {
+                angle: g("obstacle.angle_deg") * DEG,
+                stiffness: g("obstacle.stiffness_n_mm_per_rad") * N_MM,
+                damping: g("obstacle.damping_n_mm_s_per_rad") * N_MM,
+            },
+            g("obstacle.t_on_s"),
+            g("obstacle.t_off_s"),
+        ))
+    }
+
+    /// The force sensor's FIR at the PWM (sample) rate.
+    #[must_use]
+    pub fn force_filter(&self) -> KaiserLowpass {
+        KaiserLowpass::design(
+            self.get_f64("control.pwm_hz"),
+            self.get_f64("sensor.passband_hz"),
+            self.get_f64("sensor.stopband_db"),
+            self.get_f64("sensor.steepness"),
+        )
+    }
+
+    /// The crossed coupling strings of a two-wing run (`None`: uncoupled).
+    #[must_use]
+    pub fn strings(&self) -> Option<CrossedStrings> {
+        (self.get_str("coupling.strings") == "crossed").then(|| CrossedStrings {
+            arm: self.get_f64("coupling.arm_mm") * 1e-3,
+            half_spacing: self.get_f64("coupling.half_spacing_mm") * 1e-3,
+            stiffness: self.get_f64("coupling.stiffness_n_per_mm") * 1e3,
+        })
+    }
+
+    /// The mode switch event `(time s, mode)`, if any.
+    #[must_use]
+    pub fn mode_switch(&self) -> Option<(f64, Mode)> {
+        let m = match self.get_str("sim.switch_mode") {
+            "async" => Mode::Async,
+            "sync" => Mode::Sync,
+            "off" => Mode::Off,
+            _ => return None,
+        };
+        Some((self.get_f64("sim.switch_time_s"), m))
     }
 
     /// Motor constants in SI.

@@ -26,6 +26,7 @@ use crate::error::SimError;
 use crate::plant::{AveragedPlant, DriveCommand, Ledger, Plant, SwitchingPlant, TerminalReading};
 use crate::scenario::{Fidelity, Scenario, Value};
 use crate::units::US;
+use crate::wing::Load;
 
 /// Per-PWM-period time series. Row `k` describes period `k`: `t` is its end (the tick
 /// instant), the state is the true state there, `duty`/`bridge_mode` are what the bridge
@@ -93,9 +94,11 @@ pub struct PowerSummary {
     pub friction_w: f64,
     /// Stroke-stop damping loss.
     pub stop_w: f64,
+    /// Delivered to the external load (obstacle contact, coupling strings).
+    pub load_w: f64,
     /// Rate of change of stored (kinetic, spring, magnetic) energy.
     pub stored_w: f64,
-    /// `(electrical − losses − dissipation − stored) / electrical`.
+    /// `(electrical − losses − dissipation − load − stored) / electrical`.
     pub balance_residual: f64,
     /// Window length used (s).
     pub window_s: f64,
@@ -148,6 +151,8 @@ pub struct Summary {
     pub periods: u64,
     /// Simulated time (s).
     pub duration_s: f64,
+    /// Obstacle force sensor over the window (all zero without an obstacle).
+    pub contact: ContactSummary,
     /// All scenario values used.
     pub params: std::collections::BTreeMap<&'static str, Value>,
 }
@@ -163,6 +168,8 @@ pub struct Run {
     pub trace: Trace,
     /// Per-sample series (empty unless recorded).
     pub samples: SampleTrace,
+    /// External load series (empty unless recorded).
+    pub load: LoadTrace,
     /// Summary.
     pub summary: Summary,
     /// Wall-clock time of the simulation loop (s); not part of the summary.
@@ -249,113 +256,229 @@ fn mode_name(m: Mode) -> &'static str {
     }
 }
 
-fn run_loop<P: Plant>(s: &Scenario, mut plant: P, opts: &RunOptions<'_>) -> Result<Run, SimError> {
-    let cfg = s.controller_config()?;
-    let period = s.period_s();
-    let duration = s.get_f64("sim.duration_s");
-    let n_periods = (duration / period).round().max(1.0) as u64;
-    let window = s.get_f64("sim.analysis_window_s");
-    let win_start = (n_periods as f64 - (window / period).round()).max(0.0) as u64;
-    let supply = s.get_f64("bridge.supply_v");
-    let duty_max = f64::from(cfg.mapper().duty_max);
-    let free_running = matches!(cfg.estimator(), EstimatorConfig::FreeRunning(_));
-    let on_threshold = match cfg.estimator() {
-        EstimatorConfig::FreeRunning(c) => f64::from(c.on_threshold_v),
-        EstimatorConfig::Synchronized(c) => f64::from(c.reject_above_v),
-    };
+/// Mean contact force seen by the obstacle's force sensor over the analysis window.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ContactSummary {
+    /// Whether the obstacle was in place during (part of) the window.
+    pub active: bool,
+    /// Mean of the FIR-filtered sensor force over the window periods with the obstacle
+    /// in place (N).
+    pub mean_force_n: f64,
+    /// Largest filtered force there (N).
+    pub peak_force_n: f64,
+    /// Largest unfiltered period-mean force there (N).
+    pub peak_raw_force_n: f64,
+    /// Fraction of those periods with any contact.
+    pub contact_fraction: f64,
+}
 
-    let mut ctl = Controller::new(cfg);
-    ctl.set_mode(s.mode());
-    let mut cmd = ctl.last_output().command;
-    let mut plan = ctl.last_output().next_plan;
-    let mut adc = Adc::new(s.adc_params(), s.get_f64("sim.seed") as u64);
-    let mut clock = FreeRunningClock::new(adc.params());
+/// Per-period series of the external load (empty unless recorded).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LoadTrace {
+    /// Period-mean load torque on the shaft (N·m): contact or coupling strings.
+    pub torque_n_m: Vec<f64>,
+    /// Force sensor reading: period-mean contact force at the lever arm (N), unfiltered.
+    pub force_raw_n: Vec<f64>,
+    /// The same through the sensor's Kaiser FIR (N).
+    pub force_n: Vec<f64>,
+}
 
-    let mut trace = Trace::default();
-    let mut samples = SampleTrace::default();
-    let (mut win_t, mut win_phi) = (Vec::new(), Vec::new());
-    let mut win_ledger: Vec<(Ledger, f64)> = Vec::new();
-    let mut offsets: Vec<f64> = Vec::with_capacity(16);
-    let mut readings: Vec<TerminalReading> = Vec::with_capacity(16);
-    let mut sync_buf: Vec<TerminalSample> = Vec::with_capacity(16);
-    let (mut err2, mut err2_s, mut speed2, mut n_err, mut n_err_s, mut n_valid) =
-        (0.0, 0.0, 0.0, 0u64, 0u64, 0u64);
-    let mut saturated = 0u64;
-    let mut fault_ticks = 0u64;
-    let started = Instant::now();
-    let progress_every = (n_periods / 100).max(1);
+/// One wing's closed loop, one PWM period per [`WingLoop::step`]: the single-wing run and
+/// each wing of a pair ([`crate::pair`]) use it.
+pub(crate) struct WingLoop<P: Plant> {
+    pub(crate) plant: P,
+    ctl: Controller,
+    cmd: BridgeCommand,
+    plan: dsa_core::estimator::SamplePlan,
+    adc: Adc,
+    clock: FreeRunningClock,
+    record: bool,
+    period: f64,
+    pub(crate) n_periods: u64,
+    win_start: u64,
+    supply: f64,
+    duty_max: f64,
+    free_running: bool,
+    on_threshold: f64,
+    obstacle: Option<(crate::contact::Obstacle, u64, u64)>,
+    obstacle_on: bool,
+    switch: Option<(u64, Mode)>,
+    trace: Trace,
+    samples: SampleTrace,
+    win_t: Vec<f64>,
+    win_phi: Vec<f64>,
+    win_ledger: Vec<(Ledger, f64)>,
+    load_torque: Vec<f64>,
+    obstacle_active: Vec<bool>,
+    offsets: Vec<f64>,
+    readings: Vec<TerminalReading>,
+    sync_buf: Vec<TerminalSample>,
+    err: [f64; 3],
+    n_err: u64,
+    n_err_s: u64,
+    n_valid: u64,
+    saturated: u64,
+    fault_ticks: u64,
+}
 
-    for k in 0..n_periods {
+impl<P: Plant> WingLoop<P> {
+    pub(crate) fn new(s: &Scenario, plant: P, record: bool) -> Result<Self, SimError> {
+        let cfg = s.controller_config()?;
+        let period = s.period_s();
+        let duration = s.get_f64("sim.duration_s");
+        let n_periods = (duration / period).round().max(1.0) as u64;
+        let window = s.get_f64("sim.analysis_window_s");
+        let win_start = (n_periods as f64 - (window / period).round()).max(0.0) as u64;
+        let duty_max = f64::from(cfg.mapper().duty_max);
+        let free_running = matches!(cfg.estimator(), EstimatorConfig::FreeRunning(_));
+        let on_threshold = match cfg.estimator() {
+            EstimatorConfig::FreeRunning(c) => f64::from(c.on_threshold_v),
+            EstimatorConfig::Synchronized(c) => f64::from(c.reject_above_v),
+        };
+        let at = |t: f64| (t / period).round().max(0.0) as u64;
+        let obstacle = s.obstacle().map(|(o, on, off)| (o, at(on), at(off)));
+        let switch = s.mode_switch().map(|(t, m)| (at(t), m));
+        let mut ctl = Controller::new(cfg);
+        ctl.set_mode(s.mode());
+        let cmd = ctl.last_output().command;
+        let plan = ctl.last_output().next_plan;
+        let adc = Adc::new(s.adc_params(), s.get_f64("sim.seed") as u64);
+        let clock = FreeRunningClock::new(adc.params());
+        Ok(WingLoop {
+            plant,
+            ctl,
+            cmd,
+            plan,
+            adc,
+            clock,
+            record,
+            period,
+            n_periods,
+            win_start,
+            supply: s.get_f64("bridge.supply_v"),
+            duty_max,
+            free_running,
+            on_threshold,
+            obstacle,
+            obstacle_on: false,
+            switch,
+            trace: Trace::default(),
+            samples: SampleTrace::default(),
+            win_t: Vec::new(),
+            win_phi: Vec::new(),
+            win_ledger: Vec::new(),
+            load_torque: Vec::new(),
+            obstacle_active: Vec::new(),
+            offsets: Vec::with_capacity(16),
+            readings: Vec::with_capacity(16),
+            sync_buf: Vec::with_capacity(16),
+            err: [0.0; 3],
+            n_err: 0,
+            n_err_s: 0,
+            n_valid: 0,
+            saturated: 0,
+            fault_ticks: 0,
+        })
+    }
+
+    /// Period `k`: events, drive, samples, tick.
+    pub(crate) fn step(&mut self, k: u64) {
+        let period = self.period;
         let t0 = k as f64 * period;
-        offsets.clear();
-        if free_running {
-            clock.take_in(t0, period, &mut offsets);
+        if let Some((o, on, off)) = self.obstacle {
+            // Put in place only while the wing is on its free side (φ ≤ φ*), as a hand
+            // would; removed at once.
+            let free_side = self.plant.mech_state().phi <= o.angle;
+            let want = k >= on && k < off && (self.obstacle_on || free_side);
+            if want != self.obstacle_on {
+                self.plant
+                    .set_load(if want { Load::Obstacle(o) } else { Load::Free });
+                self.obstacle_on = want;
+            }
+        }
+        if let Some((ks, m)) = self.switch {
+            if k == ks {
+                self.ctl.set_mode(m);
+            }
+        }
+        self.offsets.clear();
+        if self.free_running {
+            self.clock.take_in(t0, period, &mut self.offsets);
         } else {
-            for i in 0..plan.count {
-                offsets.push(
-                    f64::from(plan.first_offset_s) + f64::from(i) * f64::from(plan.spacing_s),
+            for i in 0..self.plan.count {
+                self.offsets.push(
+                    f64::from(self.plan.first_offset_s)
+                        + f64::from(i) * f64::from(self.plan.spacing_s),
                 );
             }
         }
-        let drive = to_drive(cmd);
-        let res = plant.run_period(drive, period, &offsets, &mut readings);
-        sync_buf.clear();
+        let drive = to_drive(self.cmd);
+        let impulse0 = self.plant.ledger().mech.load_impulse;
+        let res = self
+            .plant
+            .run_period(drive, period, &self.offsets, &mut self.readings);
+        self.load_torque
+            .push((self.plant.ledger().mech.load_impulse - impulse0) / period);
+        self.obstacle_active.push(self.obstacle_on);
+        self.sync_buf.clear();
         let (mut last_v1, mut last_v2) = (f64::NAN, f64::NAN);
         let (mut w_sum, mut w_n) = (0.0, 0u32);
-        for r in &readings {
-            let v1 = adc.read(r.v1);
-            let v2 = adc.read(r.v2);
+        for r in &self.readings {
+            let v1 = self.adc.read(r.v1);
+            let v2 = self.adc.read(r.v2);
             let sample = TerminalSample {
                 v1: v1 as f32,
                 v2: v2 as f32,
             };
-            if free_running {
-                ctl.on_adc_sample(sample);
+            if self.free_running {
+                self.ctl.on_adc_sample(sample);
             } else {
-                sync_buf.push(sample);
+                self.sync_buf.push(sample);
             }
-            if (v1 - v2).abs() <= on_threshold {
+            if (v1 - v2).abs() <= self.on_threshold {
                 w_sum += r.omega;
                 w_n += 1;
             }
             last_v1 = v1;
             last_v2 = v2;
-            if opts.record {
-                samples.t.push(t0 + r.offset);
-                samples.v1.push(v1);
-                samples.v2.push(v2);
-                samples.omega_true.push(r.omega);
+            if self.record {
+                self.samples.t.push(t0 + r.offset);
+                self.samples.v1.push(v1);
+                self.samples.v2.push(v2);
+                self.samples.omega_true.push(r.omega);
             }
         }
-        let out = ctl.tick(&TickInput {
-            sync_samples: &sync_buf,
-            supply_v: supply as f32,
+        let out = self.ctl.tick(&TickInput {
+            sync_samples: &self.sync_buf,
+            supply_v: self.supply as f32,
         });
-        let st = plant.mech_state();
+        let st = self.plant.mech_state();
         let t_end = t0 + period;
         if out.fault.is_some() {
-            fault_ticks += 1;
+            self.fault_ticks += 1;
         }
-        if k >= win_start {
-            win_t.push(t_end);
-            win_phi.push(st.phi);
-            win_ledger.push((plant.ledger(), plant.stored_energy()));
+        if k >= self.win_start {
+            self.win_t.push(t_end);
+            self.win_phi.push(st.phi);
+            self.win_ledger
+                .push((self.plant.ledger(), self.plant.stored_energy()));
             let est = f64::from(out.omega_est);
-            err2 += (est - st.omega).powi(2);
-            speed2 += st.omega * st.omega;
-            n_err += 1;
+            self.err[0] += (est - st.omega).powi(2);
+            self.err[2] += st.omega * st.omega;
+            self.n_err += 1;
             if out.omega_valid {
-                n_valid += 1;
+                self.n_valid += 1;
                 if w_n > 0 {
-                    err2_s += (est - w_sum / f64::from(w_n)).powi(2);
-                    n_err_s += 1;
+                    self.err[1] += (est - w_sum / f64::from(w_n)).powi(2);
+                    self.n_err_s += 1;
                 }
             }
-            if (drive.duty().abs() - duty_max).abs() < 1e-6 {
-                saturated += 1;
+            if (drive.duty().abs() - self.duty_max).abs() < 1e-6 {
+                self.saturated += 1;
             }
         }
-        if opts.record {
+        if self.record {
+            let trace = &mut self.trace;
             trace.t.push(t_end);
             trace.phi.push(st.phi);
             trace.phi_dot.push(st.omega);
@@ -371,8 +494,108 @@ fn run_loop<P: Plant>(s: &Scenario, mut plant: P, opts: &RunOptions<'_>) -> Resu
             trace.bridge_mode.push(drive.code());
             trace.fault.push(out.fault.map_or(0, |f| f.bit()));
         }
-        cmd = out.command;
-        plan = out.next_plan;
+        self.cmd = out.command;
+        self.plan = out.next_plan;
+    }
+
+    /// The summary and the run.
+    pub(crate) fn finish(self, s: &Scenario, wall_time_s: f64) -> Run {
+        let steady = steady_state(&self.win_t, &self.win_phi);
+        let power = power_summary(&self.win_t, &self.win_ledger, &steady);
+        let n_win = self.win_t.len().max(1) as f64;
+        let arm = s.get_f64("obstacle.lever_arm_mm") * 1e-3;
+        let raw: Vec<f64> = self.load_torque.iter().map(|t| t / arm).collect();
+        let (contact, load) = if self.obstacle.is_some() {
+            let filt = s.force_filter().filter_aligned(&raw);
+            let w0 = self.win_start as usize;
+            let (mut sum, mut n, mut peak, mut peak_raw, mut touching) =
+                (0.0, 0usize, 0.0f64, 0.0f64, 0usize);
+            for i in w0..raw.len() {
+                if self.obstacle_active[i] {
+                    sum += filt[i];
+                    n += 1;
+                    peak = peak.max(filt[i]);
+                    peak_raw = peak_raw.max(raw[i]);
+                    if raw[i] > 0.0 {
+                        touching += 1;
+                    }
+                }
+            }
+            let c = ContactSummary {
+                active: n > 0,
+                mean_force_n: if n > 0 { sum / n as f64 } else { 0.0 },
+                peak_force_n: peak,
+                peak_raw_force_n: peak_raw,
+                contact_fraction: if n > 0 {
+                    touching as f64 / n as f64
+                } else {
+                    0.0
+                },
+            };
+            (c, filt)
+        } else {
+            (ContactSummary::default(), Vec::new())
+        };
+        let load = if self.record {
+            LoadTrace {
+                torque_n_m: self.load_torque.clone(),
+                force_n: if self.obstacle.is_some() {
+                    load
+                } else {
+                    Vec::new()
+                },
+                force_raw_n: if self.obstacle.is_some() {
+                    raw
+                } else {
+                    Vec::new()
+                },
+            }
+        } else {
+            LoadTrace::default()
+        };
+        let summary = Summary {
+            name: s.get_str("sim.name").to_string(),
+            fidelity: s.fidelity(),
+            mode: mode_name(s.mode()).to_string(),
+            estimator: s.get_str("estimator.method").to_string(),
+            frequency_hz: steady.oscillating.then_some(steady.frequency_hz),
+            amplitude_deg: steady.amplitude_deg,
+            converged: steady.converged,
+            oscillating: steady.oscillating,
+            steady,
+            power,
+            estimate: EstimateSummary {
+                rms_error_rad_s: (self.err[0] / self.n_err.max(1) as f64).sqrt(),
+                rms_error_at_samples_rad_s: (self.err[1] / self.n_err_s.max(1) as f64).sqrt(),
+                rms_speed_rad_s: (self.err[2] / self.n_err.max(1) as f64).sqrt(),
+                valid_fraction: self.n_valid as f64 / n_win,
+            },
+            duty_saturated_fraction: self.saturated as f64 / n_win,
+            fault_ticks: self.fault_ticks,
+            periods: self.n_periods,
+            duration_s: self.n_periods as f64 * self.period,
+            contact,
+            params: s.values().clone(),
+        };
+        Run {
+            scenario: s.clone(),
+            period_s: self.period,
+            trace: self.trace,
+            samples: self.samples,
+            load,
+            summary,
+            wall_time_s,
+        }
+    }
+}
+
+fn run_loop<P: Plant>(s: &Scenario, plant: P, opts: &RunOptions<'_>) -> Result<Run, SimError> {
+    let mut w = WingLoop::new(s, plant, opts.record)?;
+    let n_periods = w.n_periods;
+    let started = Instant::now();
+    let progress_every = (n_periods / 100).max(1);
+    for k in 0..n_periods {
+        w.step(k);
         if let Some(p) = opts.progress {
             if k % progress_every == 0 {
                 p(k as f64 / n_periods as f64);
@@ -380,41 +603,7 @@ fn run_loop<P: Plant>(s: &Scenario, mut plant: P, opts: &RunOptions<'_>) -> Resu
         }
     }
     let wall_time_s = started.elapsed().as_secs_f64();
-
-    let steady = steady_state(&win_t, &win_phi);
-    let power = power_summary(&win_t, &win_ledger, &steady);
-    let n_win = win_t.len().max(1) as f64;
-    let summary = Summary {
-        name: s.get_str("sim.name").to_string(),
-        fidelity: s.fidelity(),
-        mode: mode_name(s.mode()).to_string(),
-        estimator: s.get_str("estimator.method").to_string(),
-        frequency_hz: steady.oscillating.then_some(steady.frequency_hz),
-        amplitude_deg: steady.amplitude_deg,
-        converged: steady.converged,
-        oscillating: steady.oscillating,
-        steady,
-        power,
-        estimate: EstimateSummary {
-            rms_error_rad_s: (err2 / n_err.max(1) as f64).sqrt(),
-            rms_error_at_samples_rad_s: (err2_s / n_err_s.max(1) as f64).sqrt(),
-            rms_speed_rad_s: (speed2 / n_err.max(1) as f64).sqrt(),
-            valid_fraction: n_valid as f64 / n_win,
-        },
-        duty_saturated_fraction: saturated as f64 / n_win,
-        fault_ticks,
-        periods: n_periods,
-        duration_s: n_periods as f64 * period,
-        params: s.values().clone(),
-    };
-    Ok(Run {
-        scenario: s.clone(),
-        period_s: period,
-        trace,
-        samples,
-        summary,
-        wall_time_s,
-    })
+    Ok(w.finish(s, wall_time_s))
 }
 
 /// Mean powers over whole cycles of the window (the whole window if it has none).
@@ -447,8 +636,9 @@ fn power_summary(t: &[f64], ledger: &[(Ledger, f64)], ss: &SteadyState) -> Power
     let aero = e(|l| l.mech.aero);
     let friction = e(|l| l.mech.viscous + l.mech.coulomb);
     let stop = e(|l| l.mech.stop);
+    let load = e(|l| l.mech.load);
     let stored = (sb - sa) / dt;
-    let resid = electrical - copper - diode - aero - friction - stop - stored;
+    let resid = electrical - copper - diode - aero - friction - stop - load - stored;
     PowerSummary {
         electrical_w: electrical,
         copper_w: copper,
@@ -457,6 +647,7 @@ fn power_summary(t: &[f64], ledger: &[(Ledger, f64)], ss: &SteadyState) -> Power
         aero_w: aero,
         friction_w: friction,
         stop_w: stop,
+        load_w: load,
         stored_w: stored,
         balance_residual: if electrical != 0.0 {
             resid / electrical

@@ -22,14 +22,69 @@
 //!   It is conservative apart from `c_s`, and its potential is counted in the energy
 //!   bookkeeping.
 //! - `τ_m`: motor torque at the output shaft, `K_t i` (see [`crate::motor`]).
+//! - `τ_load`: an external [`Load`] on the shaft, added to the left-hand side: none, a
+//!   rigid obstacle ([`crate::contact`]) or the crossed coupling strings to the other wing
+//!   ([`crate::coupling`], the other wing's angle held at its predicted mid-period value).
+//!   Its work `∫ τ_load φ' dt` (energy leaving the wing into the load) and impulse
+//!   `∫ τ_load dt` are integrated with the other power terms.
 //!
 //! Integration is classical RK4, with the motor torque supplied by the caller as a function
 //! of time within the step and of the stage velocity. The power terms (shaft, viscous, aero,
 //! Coulomb, stop damping) are integrated as extra states so that the energy ledger is
 //! consistent with the trajectory to the order of the method.
 
+use crate::contact::Obstacle;
+use crate::coupling::{CrossedStrings, Side};
+
 /// Velocity scale (rad/s) of the `tanh` regularisation of Coulomb friction.
 pub const COULOMB_SMOOTHING_RAD_S: f64 = 0.5;
+
+/// An external load on the output shaft.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Load {
+    /// Nothing attached.
+    #[default]
+    Free,
+    /// A rigid obstacle in the stroke path (penalty contact).
+    Obstacle(Obstacle),
+    /// The crossed coupling strings, with the other wing's angle frozen at `other_phi`
+    /// (rad) for the step.
+    Strings {
+        /// Geometry and stiffness.
+        strings: CrossedStrings,
+        /// Which wing this shaft is.
+        side: Side,
+        /// The other wing's stroke angle (rad).
+        other_phi: f64,
+    },
+}
+
+impl Load {
+    /// Torque of the load on the left-hand side (opposing +φ when positive), N·m.
+    #[inline]
+    #[must_use]
+    pub fn torque(&self, phi: f64, omega: f64) -> f64 {
+        match *self {
+            Load::Free => 0.0,
+            Load::Obstacle(o) => o.torque(phi, omega),
+            Load::Strings {
+                strings,
+                side,
+                other_phi,
+            } => strings.torque_on(side, phi, other_phi),
+        }
+    }
+
+    /// Whether a stiff load is within `margin` rad of engaging (finer steps needed).
+    #[inline]
+    #[must_use]
+    pub fn near_contact(&self, phi: f64, margin: f64) -> bool {
+        match *self {
+            Load::Obstacle(o) => o.near(phi, margin),
+            _ => false,
+        }
+    }
+}
 
 /// Lumped output-shaft mechanics of one wing (SI).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,6 +105,8 @@ pub struct Mechanics {
     pub stop_stiffness: f64,
     /// Stop damping `c_s` (N·m·s/rad).
     pub stop_damping: f64,
+    /// External load on the shaft.
+    pub load: Load,
 }
 
 /// Mechanical state.
@@ -74,6 +131,11 @@ pub struct MechEnergy {
     pub coulomb: f64,
     /// Stop damping loss `∫ c_s φ'² dt` while in contact.
     pub stop: f64,
+    /// Work done by the wing on the external load, `∫ τ_load φ' dt` (J).
+    pub load: f64,
+    /// Impulse of the load torque, `∫ τ_load dt` (N·m·s; not an energy, kept here so it
+    /// follows the trajectory to the order of the method).
+    pub load_impulse: f64,
 }
 
 impl MechEnergy {
@@ -112,11 +174,23 @@ impl Mechanics {
         )
     }
 
+    /// [`Self::passive`] plus the load: total torque and the load torque.
+    #[inline]
+    fn passive_loaded(&self, phi: f64, omega: f64) -> (f64, [f64; 4], f64) {
+        let (t, p) = self.passive(phi, omega);
+        if let Load::Free = self.load {
+            (t, p, 0.0)
+        } else {
+            let l = self.load.torque(phi, omega);
+            (t + l, p, l)
+        }
+    }
+
     /// Angular acceleration for a motor torque `tau_m` (N·m).
     #[inline]
     #[must_use]
     pub fn accel(&self, s: MechState, tau_m: f64) -> f64 {
-        (tau_m - self.passive(s.phi, s.omega).0) / self.inertia
+        (tau_m - self.passive_loaded(s.phi, s.omega).0) / self.inertia
     }
 
     /// Stored mechanical energy: kinetic, spring and stop potential (J).
@@ -131,7 +205,7 @@ impl Mechanics {
     /// Whether the state is in, or within `margin` rad of, the stop.
     #[must_use]
     pub fn near_stop(&self, s: MechState, margin: f64) -> bool {
-        s.phi.abs() > self.stop_angle - margin
+        s.phi.abs() > self.stop_angle - margin || self.load.near_contact(s.phi, margin)
     }
 
     /// One RK4 step of length `h`. `torque(t, omega)` is the motor torque at time `t` in
@@ -145,12 +219,12 @@ impl Mechanics {
         torque: F,
     ) {
         let inv_i = 1.0 / self.inertia;
-        let f = |t: f64, phi: f64, omega: f64| -> ([f64; 2], [f64; 5]) {
+        let f = |t: f64, phi: f64, omega: f64| -> ([f64; 2], [f64; 7]) {
             let tau = torque(t, omega);
-            let (passive, p) = self.passive(phi, omega);
+            let (passive, p, l) = self.passive_loaded(phi, omega);
             (
                 [omega, (tau - passive) * inv_i],
-                [tau * omega, p[0], p[1], p[2], p[3]],
+                [tau * omega, p[0], p[1], p[2], p[3], l * omega, l],
             )
         };
         let (k1, p1) = f(0.0, s.phi, s.omega);
@@ -166,6 +240,10 @@ impl Mechanics {
         e.aero += q(2);
         e.coulomb += q(3);
         e.stop += q(4);
+        if !matches!(self.load, Load::Free) {
+            e.load += q(5);
+            e.load_impulse += q(6);
+        }
     }
 }
 
@@ -183,6 +261,7 @@ mod tests {
             stop_angle: 2.0,
             stop_stiffness: 10.0,
             stop_damping: 0.0,
+            load: Load::Free,
         }
     }
 

@@ -1,0 +1,162 @@
+//! Paper Fig. 4: one wing against a rigid obstacle at φ*, dSA against the synchronous
+//! drive `0.7 sin(ωt)` at the dSA's own (unobstructed) frequency.
+//!
+//! [`collision_sweep`] first runs the scenario without the obstacle in dSA mode to get the
+//! dSA's own frequency `f_dSA`, then for each φ* runs both drive modes with the obstacle
+//! switched in at `obstacle.t_on_s` (after steady flapping), in parallel. Everything is
+//! measured over the scenario's analysis window, which must lie after `obstacle.t_on_s`.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::scenario::Scenario;
+use crate::sim::{simulate_with, RunOptions, Summary};
+
+/// Below this half amplitude (°) the wing counts as stopped.
+pub const STOPPED_BELOW_DEG: f64 = 1.0;
+
+/// One (φ*, drive) point.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CollisionPoint {
+    /// Obstacle angle φ* (°).
+    pub angle_deg: f64,
+    /// "async" (dSA) or "sync" (`A sin(2π f_dSA t)`).
+    pub mode: String,
+    /// Steady frequency during collision (Hz), `None` when stopped.
+    pub frequency_hz: Option<f64>,
+    /// Half amplitude `(max − min)/2` during collision (°), 0 when stopped.
+    pub amplitude_deg: f64,
+    /// Mean FIR-filtered collision force (N).
+    pub mean_force_n: f64,
+    /// Peak FIR-filtered collision force (N).
+    pub peak_force_n: f64,
+    /// Fraction of periods in contact.
+    pub contact_fraction: f64,
+    /// Whether the wing stopped.
+    pub stopped: bool,
+}
+
+impl CollisionPoint {
+    /// CSV header of [`CollisionPoint::csv_row`].
+    pub const CSV_HEADER: &'static str = "angle_deg,mode,frequency_hz,amplitude_deg,mean_force_n,peak_force_n,contact_fraction,stopped";
+
+    /// One CSV row (empty frequency when stopped).
+    #[must_use]
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{:.4},{:.6},{:.6},{:.4},{}",
+            self.angle_deg,
+            self.mode,
+            self.frequency_hz
+                .map_or(String::new(), |f| format!("{f:.4}")),
+            self.amplitude_deg,
+            self.mean_force_n,
+            self.peak_force_n,
+            self.contact_fraction,
+            u8::from(self.stopped)
+        )
+    }
+
+    fn from_summary(angle_deg: f64, mode: &str, s: &Summary) -> CollisionPoint {
+        let stopped = !s.oscillating || s.amplitude_deg < STOPPED_BELOW_DEG;
+        CollisionPoint {
+            angle_deg,
+            mode: mode.to_string(),
+            frequency_hz: if stopped { None } else { s.frequency_hz },
+            amplitude_deg: if stopped { 0.0 } else { s.amplitude_deg },
+            mean_force_n: s.contact.mean_force_n,
+            peak_force_n: s.contact.peak_force_n,
+            contact_fraction: s.contact.contact_fraction,
+            stopped,
+        }
+    }
+}
+
+/// Result of [`collision_sweep`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CollisionSweep {
+    /// The unobstructed dSA frequency, also the synchronous drive's (Hz).
+    pub free_frequency_hz: f64,
+    /// The unobstructed dSA half amplitude (°).
+    pub free_amplitude_deg: f64,
+    /// Points in the order (φ* as given) × (async, sync).
+    pub points: Vec<CollisionPoint>,
+}
+
+impl CollisionSweep {
+    /// The whole sweep as CSV text (header line first).
+    #[must_use]
+    pub fn to_csv(&self) -> String {
+        let mut t = String::from(CollisionPoint::CSV_HEADER);
+        t.push('\n');
+        for p in &self.points {
+            t.push_str(&p.csv_row());
+            t.push('\n');
+        }
+        t
+    }
+}
+
+fn quiet(s: &Scenario) -> Result<Summary, SimError> {
+    Ok(simulate_with(
+        s,
+        &RunOptions {
+            record: false,
+            progress: None,
+        },
+    )?
+    .summary)
+}
+
+/// Runs the φ* sweep of Fig. 4C–E in both drive modes (see the module docs).
+pub fn collision_sweep(base: &Scenario, angles_deg: &[f64]) -> Result<CollisionSweep, SimError> {
+    if angles_deg.is_empty() || angles_deg.len() > 200 {
+        return Err(SimError::invalid(
+            "--angles-deg",
+            angles_deg.len(),
+            "must list 1 to 200 obstacle angles",
+        ));
+    }
+    let t_on = base.get_f64("obstacle.t_on_s");
+    let win_start = base.get_f64("sim.duration_s") - base.get_f64("sim.analysis_window_s");
+    if win_start < t_on {
+        return Err(SimError::invalid(
+            "sim.analysis_window_s",
+            base.get_f64("sim.analysis_window_s"),
+            format!("must start after obstacle.t_on_s = {t_on} (≤ sim.duration_s − {t_on})"),
+        ));
+    }
+    let mut free = base.clone();
+    free.set("obstacle.mode", "none")?;
+    free.set("sim.mode", "async")?;
+    let fs = quiet(&free)?;
+    let f0 = fs.frequency_hz.ok_or_else(|| {
+        SimError::Request(
+            "the unobstructed dSA wing does not oscillate: no synchronous frequency".into(),
+        )
+    })?;
+    let mut jobs = Vec::new();
+    for &a in angles_deg {
+        for mode in ["async", "sync"] {
+            let mut s = base.clone();
+            s.set("obstacle.mode", "rigid")?;
+            s.set_f64("obstacle.angle_deg", a)?;
+            s.set("sim.mode", mode)?;
+            if mode == "sync" {
+                s.set_f64("sync.frequency_hz", f0)?;
+            }
+            s.check_consistency()?;
+            jobs.push((a, mode, s));
+        }
+    }
+    let points = jobs
+        .par_iter()
+        .map(|(a, mode, s)| quiet(s).map(|sm| CollisionPoint::from_summary(*a, mode, &sm)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(CollisionSweep {
+        free_frequency_hz: f0,
+        free_amplitude_deg: fs.amplitude_deg,
+        points,
+    })
+}

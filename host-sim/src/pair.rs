@@ -1,0 +1,271 @@
+//! Paper Fig. 5: two full wings — each with its own motor, bridge, ADC and dsa-core
+//! `Controller`, as on the robot — coupled by the crossed strings of [`crate::coupling`].
+//!
+//! Both wings advance one PWM period at a time. Before each period, each wing's shaft
+//! gets the strings' torque as a [`Load::Strings`] with the other wing's angle frozen at
+//! its predicted mid-period value `φ + φ' T/2` (the midpoint rule: second order in T, the
+//! coupling torque is smooth), so the pair is a co-simulation of two unchanged single-wing
+//! loops. Without strings (`coupling.strings = "none"`) the wings run side by side,
+//! uncoupled.
+//!
+//! The wings differ only in what the experiment varies: the left wing's total inertia is
+//! `coupling.inertia_ratio` × the right's (the right keeps the scenario's), the right
+//! wing's synchronous-drive phase is shifted by `coupling.phase_offset_deg`, and its ADC
+//! noise seed is the scenario's + 1.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::coupling::{CrossedStrings, Side};
+use crate::error::SimError;
+use crate::plant::{AveragedPlant, Plant, SwitchingPlant};
+use crate::scenario::{Fidelity, Scenario};
+use crate::sim::{Run, RunOptions, Summary, WingLoop};
+use crate::units::US;
+use crate::wing::Load;
+
+/// What a two-wing run produced.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PairSummary {
+    /// Whether the strings were attached.
+    pub coupled: bool,
+    /// Left wing (wing 1).
+    pub left: Summary,
+    /// Right wing (wing 2).
+    pub right: Summary,
+    /// Phase of φ2 relative to φ1 over the analysis window (°, in (−180, 180]), from the
+    /// fundamental Fourier coefficients at the left wing's frequency: 180 is the paper's
+    /// symmetric flapping φ1 = −φ2.
+    pub phase_difference_deg: f64,
+    /// The same over the 0.2 s before the mode switch (NaN without a switch).
+    pub phase_difference_before_switch_deg: f64,
+    /// RMS of `(φ1 + φ2)/2` over the window relative to the RMS of `(φ1 − φ2)/2`: 0 for
+    /// perfectly symmetric flapping.
+    pub asymmetry: f64,
+    /// Largest string stretch over the window (mm).
+    pub max_stretch_mm: f64,
+}
+
+/// A finished two-wing run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairRun {
+    /// The base scenario.
+    pub scenario: Scenario,
+    /// Left wing (its own scenario: the base with the left inertia).
+    pub left: Run,
+    /// Right wing.
+    pub right: Run,
+    /// String stretches `[Δs_1, Δs_2]` at each period end (m; empty unless recorded).
+    pub stretch_m: Vec<[f64; 2]>,
+    /// String torques on `(left, right)` at each period end (N·m; empty unless recorded).
+    pub string_torque_n_m: Vec<[f64; 2]>,
+    /// Summary.
+    pub summary: PairSummary,
+}
+
+/// The two wings' scenarios `(left, right)` of a base scenario.
+pub fn wing_scenarios(s: &Scenario) -> Result<(Scenario, Scenario), SimError> {
+    s.check_consistency()?;
+    if s.obstacle().is_some() {
+        return Err(SimError::invalid(
+            "obstacle.mode",
+            "\"rigid\"",
+            "must be \"none\" in a two-wing run (the strings are the shaft load)",
+        ));
+    }
+    let ratio = s.get_f64("coupling.inertia_ratio");
+    let keep3 = (1.0 - s.get_f64("wing.cut_fraction")).powi(3);
+    let motor = s.get_f64("motor.inertia_g_mm2");
+    let i2 = s.get_f64("wing.inertia_g_mm2") * keep3 + motor;
+    let wing1 = (ratio * i2 - motor) / keep3;
+    let mut left = s.clone();
+    left.set_f64("wing.inertia_g_mm2", wing1).map_err(|_| {
+        SimError::invalid(
+            "coupling.inertia_ratio",
+            ratio,
+            format!(
+                "must leave the left wing a positive wing inertia: > {:.4} (motor {motor} g·mm² over total {i2:.1})",
+                motor / i2
+            ),
+        )
+    })?;
+    let mut right = s.clone();
+    right.set_f64(
+        "sync.phase_deg",
+        s.get_f64("sync.phase_deg") + s.get_f64("coupling.phase_offset_deg"),
+    )?;
+    right.set_f64("sim.seed", s.get_f64("sim.seed") + 1.0)?;
+    Ok((left, right))
+}
+
+/// Phase of `b` relative to `a` (°) from their Fourier coefficients at `f_hz`.
+fn phase_of(t: &[f64], a: &[f64], b: &[f64], f_hz: f64) -> f64 {
+    let w = std::f64::consts::TAU * f_hz;
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut ar, mut ai, mut br, mut bi) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..t.len() {
+        let (c, s) = ((w * t[i]).cos(), (w * t[i]).sin());
+        ar += (a[i] - ma) * c;
+        ai -= (a[i] - ma) * s;
+        br += (b[i] - mb) * c;
+        bi -= (b[i] - mb) * s;
+    }
+    // arg(B / A)
+    let d = (bi * ar - br * ai).atan2(br * ar + bi * ai).to_degrees();
+    if d <= -180.0 {
+        d + 360.0
+    } else {
+        d
+    }
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len().max(1) as f64
+}
+
+/// Runs a two-wing scenario.
+pub fn simulate_pair(s: &Scenario, opts: &RunOptions<'_>) -> Result<PairRun, SimError> {
+    let (ls, rs) = wing_scenarios(s)?;
+    match s.fidelity() {
+        Fidelity::Averaged => {
+            let mk = |sc: &Scenario| {
+                AveragedPlant::new(
+                    sc.plant_model(),
+                    sc.initial_state(),
+                    sc.get_f64("sim.averaged_step_us") * US,
+                    sc.get_str("sim.averaged_model") == "ideal",
+                )
+            };
+            run_pair(s, &ls, &rs, mk(&ls), mk(&rs), opts)
+        }
+        Fidelity::Switching => {
+            let mk = |sc: &Scenario| {
+                SwitchingPlant::new(
+                    sc.plant_model(),
+                    sc.initial_state(),
+                    sc.get_f64("sim.switching_step_us") * US,
+                )
+            };
+            run_pair(s, &ls, &rs, mk(&ls), mk(&rs), opts)
+        }
+    }
+}
+
+fn run_pair<P: Plant>(
+    s: &Scenario,
+    ls: &Scenario,
+    rs: &Scenario,
+    lp: P,
+    rp: P,
+    opts: &RunOptions<'_>,
+) -> Result<PairRun, SimError> {
+    let strings: Option<CrossedStrings> = s.strings();
+    let mut l = WingLoop::new(ls, lp, opts.record)?;
+    let mut r = WingLoop::new(rs, rp, opts.record)?;
+    let n = l.n_periods;
+    let period = s.period_s();
+    let (mut t, mut p1, mut p2) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut stretch, mut torque) = (Vec::new(), Vec::new());
+    let started = Instant::now();
+    let progress_every = (n / 100).max(1);
+    for k in 0..n {
+        if let Some(c) = strings {
+            let (a, b) = (l.plant.mech_state(), r.plant.mech_state());
+            let (a_mid, b_mid) = (
+                a.phi + 0.5 * period * a.omega,
+                b.phi + 0.5 * period * b.omega,
+            );
+            l.plant.set_load(Load::Strings {
+                strings: c,
+                side: Side::Left,
+                other_phi: b_mid,
+            });
+            r.plant.set_load(Load::Strings {
+                strings: c,
+                side: Side::Right,
+                other_phi: a_mid,
+            });
+        }
+        l.step(k);
+        r.step(k);
+        let (a, b) = (l.plant.mech_state().phi, r.plant.mech_state().phi);
+        t.push((k + 1) as f64 * period);
+        p1.push(a);
+        p2.push(b);
+        if opts.record {
+            if let Some(c) = strings {
+                stretch.push(c.stretches(a, b));
+                let (ta, tb) = c.torques(a, b);
+                torque.push([ta, tb]);
+            } else {
+                stretch.push([f64::NAN; 2]);
+                torque.push([0.0; 2]);
+            }
+        }
+        if let Some(p) = opts.progress {
+            if k % progress_every == 0 {
+                p(k as f64 / n as f64);
+            }
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let left = l.finish(ls, wall);
+    let right = r.finish(rs, wall);
+    let win = ((s.get_f64("sim.analysis_window_s") / period).round() as usize).min(t.len());
+    let w0 = t.len() - win;
+    let f = left
+        .summary
+        .frequency_hz
+        .or(right.summary.frequency_hz)
+        .unwrap_or(f64::NAN);
+    let phase = if f.is_finite() {
+        phase_of(&t[w0..], &p1[w0..], &p2[w0..], f)
+    } else {
+        f64::NAN
+    };
+    let before = match s.mode_switch() {
+        Some((ts, _)) => {
+            let k1 = ((ts / period).round() as usize).min(t.len());
+            let k0 = k1.saturating_sub((0.2 / period).round() as usize);
+            let f_sync = s.get_f64("sync.frequency_hz");
+            if k1 > k0 + 10 && f_sync > 0.0 {
+                phase_of(&t[k0..k1], &p1[k0..k1], &p2[k0..k1], f_sync)
+            } else {
+                f64::NAN
+            }
+        }
+        None => f64::NAN,
+    };
+    let rms = |g: &dyn Fn(usize) -> f64| {
+        ((w0..t.len()).map(|i| g(i).powi(2)).sum::<f64>() / win.max(1) as f64).sqrt()
+    };
+    let common = rms(&|i| 0.5 * (p1[i] + p2[i]));
+    let diff = rms(&|i| 0.5 * (p1[i] - p2[i]));
+    let max_stretch = strings.map_or(0.0, |c| {
+        (w0..t.len())
+            .map(|i| {
+                let [a, b] = c.stretches(p1[i], p2[i]);
+                a.max(b).max(0.0)
+            })
+            .fold(0.0, f64::max)
+            * 1e3
+    });
+    let summary = PairSummary {
+        coupled: strings.is_some(),
+        left: left.summary.clone(),
+        right: right.summary.clone(),
+        phase_difference_deg: phase,
+        phase_difference_before_switch_deg: before,
+        asymmetry: if diff > 0.0 { common / diff } else { f64::NAN },
+        max_stretch_mm: max_stretch,
+    };
+    Ok(PairRun {
+        scenario: s.clone(),
+        left,
+        right,
+        stretch_m: stretch,
+        string_torque_n_m: torque,
+        summary,
+    })
+}
