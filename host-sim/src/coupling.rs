@@ -44,6 +44,9 @@ pub struct CrossedStrings {
     pub half_spacing: f64,
     /// String stiffness `k_c` (N/m).
     pub stiffness: f64,
+    /// String damping `c_c` (N·s/m): tension `max(0, k_c Δs + c_c dℓ/dt)` while taut
+    /// (elastic cord hysteresis; 0 for the paper's purely elastic T = d k_c cos α Δs).
+    pub damping: f64,
 }
 
 impl CrossedStrings {
@@ -67,9 +70,22 @@ impl CrossedStrings {
         ]
     }
 
-    /// Torques `(τ_1, τ_2)` on the two wings' left-hand sides (N·m).
+    /// Torques `(τ_1, τ_2)` on the two wings' left-hand sides (N·m), elastic part only.
     #[must_use]
     pub fn torques(&self, phi1: f64, phi2: f64) -> (f64, f64) {
+        self.torques_damped(phi1, phi2, 0.0, 0.0, false)
+    }
+
+    /// Torques with the string damping at stroke velocities `w1`, `w2` (rad/s).
+    #[must_use]
+    pub fn torques_damped(
+        &self,
+        phi1: f64,
+        phi2: f64,
+        w1: f64,
+        w2: f64,
+        damped: bool,
+    ) -> (f64, f64) {
         let d = self.arm;
         let l = self.half_spacing;
         let s_star = self.neutral_length();
@@ -82,12 +98,16 @@ impl CrossedStrings {
             if ds <= 0.0 {
                 continue;
             }
-            let tension = self.stiffness * ds;
             // ∂ℓ/∂φ_i = (L_h ∂L_h/∂φ_i + L_v ∂L_v/∂φ_i)/ℓ, ∂L_h/∂φ_i = ±d cos φ_i,
             // ∂L_v/∂φ_i = −d sin φ_i.
             let dl = |phi: f64| (lh * sign * d * phi.cos() - lv * d * phi.sin()) / len;
-            t.0 += tension * dl(phi1);
-            t.1 += tension * dl(phi2);
+            let (g1, g2) = (dl(phi1), dl(phi2));
+            let mut tension = self.stiffness * ds;
+            if damped && self.damping > 0.0 {
+                tension = (tension + self.damping * (g1 * w1 + g2 * w2)).max(0.0);
+            }
+            t.0 += tension * g1;
+            t.1 += tension * g2;
         }
         t
     }
@@ -96,9 +116,29 @@ impl CrossedStrings {
     #[inline]
     #[must_use]
     pub fn torque_on(&self, side: Side, phi: f64, other_phi: f64) -> f64 {
+        self.torque_on_damped(side, phi, other_phi, 0.0, 0.0)
+    }
+
+    /// Torque on one wing with the string damping (own and other velocity, rad/s).
+    #[inline]
+    #[must_use]
+    pub fn torque_on_damped(
+        &self,
+        side: Side,
+        phi: f64,
+        other_phi: f64,
+        omega: f64,
+        other_omega: f64,
+    ) -> f64 {
         match side {
-            Side::Left => self.torques(phi, other_phi).0,
-            Side::Right => self.torques(other_phi, phi).1,
+            Side::Left => {
+                self.torques_damped(phi, other_phi, omega, other_omega, true)
+                    .0
+            }
+            Side::Right => {
+                self.torques_damped(other_phi, phi, other_omega, omega, true)
+                    .1
+            }
         }
     }
 
@@ -121,6 +161,7 @@ mod tests {
             arm: 5e-3,
             half_spacing: 10e-3,
             stiffness: 200.0,
+            damping: 0.0,
         }
     }
 

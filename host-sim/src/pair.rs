@@ -180,11 +180,13 @@ fn run_pair<P: Plant>(
                 strings: c,
                 side: Side::Left,
                 other_phi: b_mid,
+                other_omega: b.omega,
             });
             r.plant.set_load(Load::Strings {
                 strings: c,
                 side: Side::Right,
                 other_phi: a_mid,
+                other_omega: a.omega,
             });
         }
         l.step(k);

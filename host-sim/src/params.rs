@@ -687,6 +687,12 @@ pub const KEYS: &[KeySpec] = &[
         "string stiffness k_c (chosen, docs/physics.md §10)",
     ),
     k(
+        "coupling.damping_n_s_per_mm",
+        real(0.0, 100.0),
+        0.002,
+        "string damping c_c while taut (elastic-cord hysteresis; chosen, docs/physics.md §10)",
+    ),
+    k(
         "coupling.inertia_ratio",
         Kind::Real {
             min: 0.1,

@@ -475,6 +475,7 @@ impl Scenario {
             arm: self.get_f64("coupling.arm_mm") * 1e-3,
             half_spacing: self.get_f64("coupling.half_spacing_mm") * 1e-3,
             stiffness: self.get_f64("coupling.stiffness_n_per_mm") * 1e3,
+            damping: self.get_f64("coupling.damping_n_s_per_mm") * 1e3,
         })
     }
 

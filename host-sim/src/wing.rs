@@ -56,6 +56,8 @@ pub enum Load {
         side: Side,
         /// The other wing's stroke angle (rad).
         other_phi: f64,
+        /// The other wing's stroke velocity (rad/s).
+        other_omega: f64,
     },
 }
 
@@ -71,7 +73,8 @@ impl Load {
                 strings,
                 side,
                 other_phi,
-            } => strings.torque_on(side, phi, other_phi),
+                other_omega,
+            } => strings.torque_on_damped(side, phi, other_phi, omega, other_omega),
         }
     }
 
