@@ -23,8 +23,12 @@ echo "== Fig. 3D: r3 sweep at μ = 125 → out/fig3d_r3_sweep.csv"
 "${SIM[@]}" sweep scenarios/fig3c_mu_sweep.toml --quiet --mu 125:125:1 --r3 10:150:29 --out out/fig3d_r3_sweep.csv
 
 # ---------------------------------------------------------------------------------------
-# FIGURES: the Python package adds its figure step here (reads out/*.mcap and out/*.csv).
+# FIGURES: the Python package (venv + maturin, set up idempotently) draws the paper's
+# Fig. 3A,B heatmaps next to out/nominal.mcap, and Figs. 3C,D and 3F.
 # ---------------------------------------------------------------------------------------
+echo
+bash python/demo_figure.sh
 
 echo
 echo "logs: out/nominal.mcap, out/nominal_switching.mcap (Foxglove layout: docs/foxglove-layout.json)"
+echo "figures: out/fig3ab.png, out/fig3cd.png, out/fig3f.png"
