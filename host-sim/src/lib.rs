@@ -32,6 +32,7 @@ pub mod contact;
 pub mod coupling;
 pub mod error;
 pub mod force_sensor;
+pub mod inertia_ratio;
 pub mod mcap_out;
 pub mod motor;
 pub mod pair;

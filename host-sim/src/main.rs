@@ -9,6 +9,7 @@
 //! dsa-sim calibrate [SCENARIO.toml] [--points N] [--out table.toml] [--json]
 //! dsa-sim collisions [SCENARIO.toml] --angles-deg 67.5,45,22.5,0,-22.5 --out fig4.csv
 //! dsa-sim pair [SCENARIO.toml] [--set key=value]... [--out pair.mcap] [--json]
+//! dsa-sim inertia-ratio [SCENARIO.toml] --ratios 0.88,1,1.23 --out fig5gh.csv
 //! dsa-sim keys
 //! ```
 //!
@@ -134,6 +135,17 @@ enum Cmd {
         /// Print one JSON object instead of the human summary.
         #[arg(long)]
         json: bool,
+    },
+    /// Paper Fig. 5G,H: inertia-ratio sweep I1/I2 of the pair, coupled and uncoupled, to a CSV.
+    InertiaRatio {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Inertia ratios I1/I2 (left wing's total over the right's), comma separated.
+        #[arg(long, value_delimiter = ',')]
+        ratios: Vec<f64>,
+        /// CSV output path.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// List every scenario key with its default and allowed values.
     Keys,
@@ -464,6 +476,19 @@ fn run(cli: Cli) -> Result<(), SimError> {
                     sm.max_stretch_mm
                 );
             }
+        }
+        Cmd::InertiaRatio { s, ratios, out } => {
+            let base = load(&s)?;
+            let pts = dsa_sim::inertia_ratio::inertia_ratio_sweep(&base, &ratios)?;
+            let text = dsa_sim::inertia_ratio::to_csv(&pts);
+            let tmp = out.with_extension("csv.partial");
+            std::fs::write(&tmp, &text)
+                .and_then(|()| std::fs::rename(&tmp, &out))
+                .map_err(|e| SimError::Io {
+                    path: out.display().to_string(),
+                    source: e,
+                })?;
+            print!("{text}");
         }
         Cmd::Keys => {
             let mut out = std::io::stdout().lock();

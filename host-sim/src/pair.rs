@@ -40,6 +40,11 @@ pub struct PairSummary {
     pub phase_difference_deg: f64,
     /// The same over the 0.2 s before the mode switch (NaN without a switch).
     pub phase_difference_before_switch_deg: f64,
+    /// Phase of φ2 relative to φ1 over the second half of the analysis window minus that
+    /// over the first half (°, wrapped to (−180, 180]), both at the left wing's frequency:
+    /// ≈ 0 when the wings are phase-locked, `360 Δf T_window/2` when they run at
+    /// frequencies `Δf` apart.
+    pub phase_drift_deg: f64,
     /// RMS of `(φ1 + φ2)/2` over the window relative to the RMS of `(φ1 − φ2)/2`: 0 for
     /// perfectly symmetric flapping.
     pub asymmetry: f64,
@@ -117,6 +122,16 @@ fn phase_of(t: &[f64], a: &[f64], b: &[f64], f_hz: f64) -> f64 {
         d + 360.0
     } else {
         d
+    }
+}
+
+/// An angle in degrees wrapped to (−180, 180].
+fn wrap_deg(d: f64) -> f64 {
+    let w = d.rem_euclid(360.0);
+    if w > 180.0 {
+        w - 360.0
+    } else {
+        w
     }
 }
 
@@ -226,6 +241,14 @@ fn run_pair<P: Plant>(
     } else {
         f64::NAN
     };
+    let drift = if f.is_finite() && win >= 20 {
+        let h = w0 + win / 2;
+        let first = phase_of(&t[w0..h], &p1[w0..h], &p2[w0..h], f);
+        let second = phase_of(&t[h..], &p1[h..], &p2[h..], f);
+        wrap_deg(second - first)
+    } else {
+        f64::NAN
+    };
     let before = match s.mode_switch() {
         Some((ts, _)) => {
             let k1 = ((ts / period).round() as usize).min(t.len());
@@ -259,6 +282,7 @@ fn run_pair<P: Plant>(
         right: right.summary.clone(),
         phase_difference_deg: phase,
         phase_difference_before_switch_deg: before,
+        phase_drift_deg: drift,
         asymmetry: if diff > 0.0 { common / diff } else { f64::NAN },
         max_stretch_mm: max_stretch,
     };
