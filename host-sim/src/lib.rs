@@ -30,6 +30,7 @@ pub mod calibrate;
 pub mod collision;
 pub mod contact;
 pub mod coupling;
+pub mod damage;
 pub mod error;
 pub mod force_sensor;
 pub mod inertia_ratio;

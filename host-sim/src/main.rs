@@ -10,6 +10,7 @@
 //! dsa-sim collisions [SCENARIO.toml] --angles-deg 67.5,45,22.5,0,-22.5 --out fig4.csv
 //! dsa-sim pair [SCENARIO.toml] [--set key=value]... [--out pair.mcap] [--json]
 //! dsa-sim inertia-ratio [SCENARIO.toml] --ratios 0.88,1,1.23 --out fig5gh.csv
+//! dsa-sim damage [SCENARIO.toml] --cuts 0,0.25,0.5 --out fig6.csv
 //! dsa-sim keys
 //! ```
 //!
@@ -143,6 +144,18 @@ enum Cmd {
         /// Inertia ratios I1/I2 (left wing's total over the right's), comma separated.
         #[arg(long, value_delimiter = ',')]
         ratios: Vec<f64>,
+        /// CSV output path.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Paper Fig. 6C,D: wing cuts, dSA vs a synchronous drive kept at the intact dSA
+    /// frequency and stroke, to a CSV.
+    Damage {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// Cut fractions `wing.cut_fraction`, comma separated.
+        #[arg(long, value_delimiter = ',')]
+        cuts: Vec<f64>,
         /// CSV output path.
         #[arg(long)]
         out: PathBuf,
@@ -488,6 +501,27 @@ fn run(cli: Cli) -> Result<(), SimError> {
                     path: out.display().to_string(),
                     source: e,
                 })?;
+            print!("{text}");
+        }
+        Cmd::Damage { s, cuts, out } => {
+            let base = load(&s)?;
+            let st = dsa_sim::damage::wing_damage(&base, &cuts)?;
+            let text = st.to_csv();
+            let tmp = out.with_extension("csv.partial");
+            std::fs::write(&tmp, &text)
+                .and_then(|()| std::fs::rename(&tmp, &out))
+                .map_err(|e| SimError::Io {
+                    path: out.display().to_string(),
+                    source: e,
+                })?;
+            println!(
+                "intact dSA {:.2} Hz, {:.1}°; synchronous drive {:.4} sin at {:.2} Hz gives {:.1}°",
+                st.intact_frequency_hz,
+                st.intact_amplitude_deg,
+                st.sync_amplitude,
+                st.intact_frequency_hz,
+                st.sync_intact_amplitude_deg
+            );
             print!("{text}");
         }
         Cmd::Keys => {
