@@ -112,9 +112,9 @@ def test_extreme_values_do_not_crash():
     # Valid but extreme: the run finishes (possibly not oscillating) and reports it.
     s = dsa_wing.simulate(duration_s=0.2, dsa={"mu": 10000, "r3_per_s": 800}).summary()
     assert isinstance(s["converged"], bool)
-    # Too fast a filter for the control rate is a cross-key error naming the rate.
+    # Too fast a filter for the control rate names r3 with its allowed range at 2 kHz.
     with pytest.raises(dsa_wing.ParameterError) as ei:
         dsa_wing.simulate(duration_s=0.2, dsa={"r3_per_s": 2000})
-    assert ei.value.key == "control.pwm_hz"
+    assert ei.value.key == "dsa.r3_per_s"
     s = dsa_wing.simulate(duration_s=0.2, dsa={"mu": 0}).summary()
     assert s["oscillating"] is False

@@ -180,24 +180,19 @@ impl DsaParamsBuilder {
             p.sample_period_s,
             Requirement::Positive,
         )?;
-        let fastest = p.r3_per_s * if p.kappa > 1.0 { p.kappa } else { 1.0 };
+        // The dSA poles must be resolved by the control rate: the fastest pole may not
+        // exceed MAX_POLE_TIMES_PERIOD / T, and the slowest may not sit so close to z = 1
+        // that f32 coefficients cannot resolve it (1 + a1 + a2 = (1−e1)(1−e2) must stay
+        // well above f32's epsilon). Both bound r3 for the given κ and T, so the error
+        // names r3, the key a user turns.
+        let fast = if p.kappa > 1.0 { p.kappa } else { 1.0 };
+        let slow = if p.kappa < 1.0 { p.kappa } else { 1.0 };
         check(
-            "dsa.sample_period_s",
-            p.sample_period_s,
-            Requirement::LeftOpen {
-                min: 0.0,
-                max: MAX_POLE_TIMES_PERIOD / fastest,
-            },
-        )?;
-        // The slowest pole must not sit so close to z = 1 that f32 coefficients cannot
-        // resolve it: 1 + a1 + a2 = (1−e1)(1−e2) must stay well above f32's epsilon.
-        let slowest = p.r3_per_s * if p.kappa < 1.0 { p.kappa } else { 1.0 };
-        check(
-            "dsa.sample_period_s",
-            p.sample_period_s,
+            "dsa.r3_per_s",
+            p.r3_per_s,
             Requirement::Closed {
-                min: MIN_POLE_TIMES_PERIOD / slowest,
-                max: MAX_POLE_TIMES_PERIOD / fastest,
+                min: MIN_POLE_TIMES_PERIOD / (slow * p.sample_period_s),
+                max: MAX_POLE_TIMES_PERIOD / (fast * p.sample_period_s),
             },
         )?;
         if let Discretization::Bilinear {
@@ -755,12 +750,20 @@ mod tests {
         assert_eq!(e.field, "dsa.r3_per_s");
         let e = DsaParams::builder().kappa(0.0).try_build().unwrap_err();
         assert_eq!(e.field, "dsa.kappa");
-        // 1 kHz pole (r3 = 2000) at a 2 kHz rate: too slow a sample rate.
+        // A 318 Hz pole (r3 = 2000 1/s) at a 2 kHz rate: r3 must be ≤ 0.5/T = 1000 1/s.
         let e = DsaParams::builder()
             .r3_per_s(2000.0)
             .try_build()
             .unwrap_err();
-        assert_eq!(e.field, "dsa.sample_period_s");
+        assert_eq!(e.field, "dsa.r3_per_s");
+        let Requirement::Closed { min, max } = e.requirement else {
+            panic!("expected a closed range, got {:?}", e.requirement)
+        };
+        // min = 1e-4/(κ T) = 0.4 1/s, max = 0.5/T = 1000 1/s (f32 rounding of T = 5e-4).
+        assert!(
+            (min - 0.4).abs() < 1e-5 && (max - 1000.0).abs() < 1e-3,
+            "{min} {max}"
+        );
         let e = DsaParams::builder()
             .discretization(Discretization::Bilinear {
                 prewarp_hz: Some(5000.0),
