@@ -94,22 +94,22 @@ pub fn from_core(e: dsa_core::ConfigError) -> SimError {
         dsa_core::Requirement::Closed { min, max } => {
             format!(
                 "must be in [{}, {}]",
-                f64::from(min) * scale,
-                f64::from(max) * scale
+                bound(min, scale),
+                bound(max, scale)
             )
         }
         dsa_core::Requirement::Open { min, max } => {
             format!(
                 "must be in ({}, {})",
-                f64::from(min) * scale,
-                f64::from(max) * scale
+                bound(min, scale),
+                bound(max, scale)
             )
         }
         dsa_core::Requirement::LeftOpen { min, max } => {
             format!(
                 "must be in ({}, {}]",
-                f64::from(min) * scale,
-                f64::from(max) * scale
+                bound(min, scale),
+                bound(max, scale)
             )
         }
         r => format!("{r}"),
@@ -119,4 +119,16 @@ pub fn from_core(e: dsa_core::ConfigError) -> SimError {
         value: format!("{value}"),
         allowed,
     }
+}
+
+/// A range bound of the core (an `f32`, often a computed one such as `0.5/T`) in the
+/// scenario's units, shown with 6 significant digits so `999.99994` reads as `1000`.
+fn bound(x: f32, scale: f64) -> String {
+    let v = f64::from(x) * scale;
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = 6 - 1 - v.abs().log10().floor() as i32;
+    let p = 10f64.powi(digits);
+    format!("{}", (v * p).round() / p)
 }
