@@ -92,25 +92,13 @@ pub fn from_core(e: dsa_core::ConfigError) -> SimError {
     };
     let allowed = match e.requirement {
         dsa_core::Requirement::Closed { min, max } => {
-            format!(
-                "must be in [{}, {}]",
-                bound(min, scale),
-                bound(max, scale)
-            )
+            format!("must be in [{}, {}]", bound(min, scale), bound(max, scale))
         }
         dsa_core::Requirement::Open { min, max } => {
-            format!(
-                "must be in ({}, {})",
-                bound(min, scale),
-                bound(max, scale)
-            )
+            format!("must be in ({}, {})", bound(min, scale), bound(max, scale))
         }
         dsa_core::Requirement::LeftOpen { min, max } => {
-            format!(
-                "must be in ({}, {}]",
-                bound(min, scale),
-                bound(max, scale)
-            )
+            format!("must be in ({}, {}]", bound(min, scale), bound(max, scale))
         }
         r => format!("{r}"),
     };
