@@ -63,9 +63,6 @@ pub enum Fault {
     EstimateLost,
     /// The filter or mapper produced a non-finite value (state is reset).
     NonFiniteOutput,
-    /// Drive commanded with no back-EMF for longer than the stall timeout (latched until
-    /// [`Controller::clear_stall`] or a mode change).
-    Stall,
 }
 
 impl Fault {
@@ -77,32 +74,6 @@ impl Fault {
             Fault::SupplyOutOfRange => 1 << 1,
             Fault::EstimateLost => 1 << 2,
             Fault::NonFiniteOutput => 1 << 3,
-            Fault::Stall => 1 << 4,
-        }
-    }
-}
-
-/// Stall guard: drive commanded with no back-EMF for longer than `timeout_s` latches
-/// [`Fault::Stall`]. Periods that drive with `|duty| ≥ duty_min` while `|ω̂| <
-/// omega_min_rad_s` count up; any period with `|ω̂| ≥ omega_min_rad_s` (the wing moves)
-/// resets the count; other periods (low or no drive) leave it unchanged, so a blocked wing
-/// under a sine drive still trips. `timeout_s = 0` disables it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StallGuardConfig {
-    /// Time (s) before a stall latches; 0 disables the guard.
-    pub timeout_s: f32,
-    /// Speed (rad/s) below which the wing counts as not moving.
-    pub omega_min_rad_s: f32,
-    /// Duty magnitude from which the bridge counts as driving.
-    pub duty_min: f32,
-}
-
-impl Default for StallGuardConfig {
-    fn default() -> Self {
-        StallGuardConfig {
-            timeout_s: 0.0,
-            omega_min_rad_s: 5.0,
-            duty_min: 0.3,
         }
     }
 }
@@ -120,13 +91,12 @@ pub struct ControllerConfig {
     supply_min_v: f32,
     supply_max_v: f32,
     max_stale_periods: u16,
-    stall: StallGuardConfig,
 }
 
 /// Builder for [`ControllerConfig`]. Defaults: 2 kHz PWM, the default
 /// [`DsaParams`] (μ = 125, r3 = 60 s⁻¹, κ = 0.5), synchronised estimator, `Ke` =
 /// 0.0157 V·s/rad, voltage mapping with gain 1/150 and `duty_max` = 0.7, supply window
-/// 6–20 V, estimate declared lost after 8 periods, stall guard off.
+/// 6–20 V, estimate declared lost after 8 periods.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfigBuilder {
     c: ControllerConfig,
@@ -146,7 +116,6 @@ impl Default for ControllerConfigBuilder {
                 supply_min_v: 6.0,
                 supply_max_v: 20.0,
                 max_stale_periods: 8,
-                stall: StallGuardConfig::default(),
             },
         }
     }
@@ -203,13 +172,6 @@ impl ControllerConfigBuilder {
         self.c.max_stale_periods = n;
         self
     }
-    /// Stall guard.
-    #[must_use]
-    pub fn stall(mut self, s: StallGuardConfig) -> Self {
-        self.c.stall = s;
-        self
-    }
-
     /// Validates every part and their consistency.
     pub fn try_build(self) -> Result<ControllerConfig, ConfigError> {
         let mut c = self.c;
@@ -250,24 +212,6 @@ impl ControllerConfigBuilder {
                 min: 1.0,
                 max: 10_000.0,
             },
-        )?;
-        check(
-            "stall.timeout_s",
-            c.stall.timeout_s,
-            Requirement::Closed {
-                min: 0.0,
-                max: 60.0,
-            },
-        )?;
-        check(
-            "stall.omega_min_rad_s",
-            c.stall.omega_min_rad_s,
-            Requirement::Closed { min: 0.0, max: 1e4 },
-        )?;
-        check(
-            "stall.duty_min",
-            c.stall.duty_min,
-            Requirement::Closed { min: 0.0, max: 1.0 },
         )?;
         Ok(c)
     }
@@ -323,11 +267,6 @@ impl ControllerConfig {
     #[must_use]
     pub fn max_stale_periods(&self) -> u16 {
         self.max_stale_periods
-    }
-    /// Stall guard settings.
-    #[must_use]
-    pub fn stall(&self) -> &StallGuardConfig {
-        &self.stall
     }
     /// Accepted supply window (V).
     #[must_use]
@@ -392,8 +331,6 @@ pub struct Controller {
     mode: Mode,
     omega_hold: f32,
     stale_periods: u32,
-    stall_periods: u32,
-    stall_latched: bool,
     last: TickOutput,
     ticks: u32,
 }
@@ -411,8 +348,6 @@ impl Controller {
             mode: Mode::Off,
             omega_hold: 0.0,
             stale_periods: 0,
-            stall_periods: 0,
-            stall_latched: false,
             last: TickOutput::default(),
             ticks: 0,
         };
@@ -445,16 +380,9 @@ impl Controller {
         self.mode
     }
 
-    /// Switches mode; filter state is kept. Clears a latched stall.
+    /// Switches mode; filter state is kept.
     pub fn set_mode(&mut self, mode: Mode) {
         self.mode = mode;
-        self.clear_stall();
-    }
-
-    /// Clears a latched [`Fault::Stall`].
-    pub fn clear_stall(&mut self) {
-        self.stall_latched = false;
-        self.stall_periods = 0;
     }
 
     /// The output of the last tick (or the initial coast state).
@@ -566,25 +494,6 @@ impl Controller {
         let driving = matches!(command, BridgeCommand::Drive { .. });
         if driving && self.stale_periods > u32::from(self.cfg.max_stale_periods) {
             fault = fault.or(Some(Fault::EstimateLost));
-        }
-
-        // 6. Stall guard.
-        let sg = self.cfg.stall;
-        if sg.timeout_s > 0.0 {
-            let moving = self.omega_hold.abs() >= sg.omega_min_rad_s;
-            if moving {
-                if !self.stall_latched {
-                    self.stall_periods = 0;
-                }
-            } else if driving && command.signed_duty().abs() >= sg.duty_min {
-                self.stall_periods = self.stall_periods.saturating_add(1);
-            }
-            if self.stall_periods as f32 * period >= sg.timeout_s {
-                self.stall_latched = true;
-            }
-        }
-        if self.stall_latched {
-            fault = fault.or(Some(Fault::Stall));
         }
 
         if fault.is_some() {
@@ -742,78 +651,6 @@ mod tests {
         a.set_config(cfg);
         assert_eq!(a.last_output().tau_d, before.tau_d);
         assert_eq!(a.config().dsa().r3_per_s(), 80.0);
-    }
-
-    // The stall guard latches after timeout_s of drive without back-EMF and clears on
-    // a mode change.
-    #[test]
-    fn stall_guard() {
-        let cfg = ControllerConfig::builder()
-            .sync(SyncDriveConfig {
-                amplitude: 0.7,
-                frequency_hz: 0.0,
-                phase_rad: core::f32::consts::FRAC_PI_2,
-            })
-            .stall(StallGuardConfig {
-                timeout_s: 0.01,
-                omega_min_rad_s: 5.0,
-                duty_min: 0.3,
-            })
-            .try_build()
-            .unwrap();
-        let mut c = Controller::new(cfg);
-        c.set_mode(Mode::Sync);
-        let zero = [TerminalSample { v1: 0.0, v2: 0.0 }];
-        let i = TickInput {
-            sync_samples: &zero,
-            supply_v: 15.0,
-        };
-        // 0.01 s at 2 kHz = 20 periods: the 20th latches.
-        for k in 1..=30 {
-            let o = c.tick(&i);
-            if k < 20 {
-                assert_eq!(o.fault, None, "tick {k}");
-                assert!((o.duty - 0.7).abs() < 1e-6);
-            } else {
-                assert_eq!(o.fault, Some(Fault::Stall), "tick {k}");
-                assert_eq!(o.command, BridgeCommand::Coast);
-            }
-        }
-        c.set_mode(Mode::Sync);
-        assert_eq!(c.tick(&i).fault, None);
-
-        // A blocked wing under a 22 Hz sine drive: the duty passes through zero every
-        // half cycle, but low-drive periods do not reset the count, so it still trips.
-        let cfg = cfg
-            .to_builder()
-            .sync(SyncDriveConfig {
-                amplitude: 0.7,
-                frequency_hz: 22.0,
-                phase_rad: 0.0,
-            })
-            .stall(StallGuardConfig {
-                timeout_s: 0.05,
-                ..cfg.stall().to_owned()
-            })
-            .try_build()
-            .unwrap();
-        let mut c = Controller::new(cfg);
-        c.set_mode(Mode::Sync);
-        let tripped = (0..400).any(|_| c.tick(&i).fault == Some(Fault::Stall));
-        assert!(tripped);
-        // The same drive on a moving wing (10 rad/s of back-EMF) never trips.
-        let moving = [TerminalSample { v1: 0.157, v2: 0.0 }];
-        let mut c = Controller::new(cfg);
-        c.set_mode(Mode::Sync);
-        let tripped = (0..400).any(|_| {
-            c.tick(&TickInput {
-                sync_samples: &moving,
-                supply_v: 15.0,
-            })
-            .fault
-                == Some(Fault::Stall)
-        });
-        assert!(!tripped);
     }
 
     // Free-running: PWM-on samples (15 V) are dropped, the period's valid samples are

@@ -6,10 +6,11 @@
 //! supply out of range, lost estimate) make that period coast and clear when the cause
 //! goes away.
 //!
-//! The firmware has its own stall guard rather than dsa-core's `StallGuardConfig`: the
-//! core's count restarts whenever `|duty|` drops below its threshold, which a sinusoidal
-//! (synchronous) drive does twice a cycle, so a blocked wing under synchronous drive
-//! would never trip it. This one holds its count through low-drive periods.
+//! The stall guard is board policy, so it lives here and not in dsa-core: it watches the
+//! duty actually applied (after fault coasting) and a *fresh* back-EMF estimate, holds its
+//! count through low-drive periods (a sinusoidal drive crosses zero twice a cycle, so a
+//! blocked wing under synchronous drive must still trip it), and latches with the other
+//! board faults until a mode command.
 
 use dsa_telemetry::FaultFlags;
 

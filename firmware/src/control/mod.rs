@@ -52,8 +52,8 @@ pub fn boot_wing(pwm_hz: u32, mode: Mode) -> Result<Wing, SetupError> {
 
 /// The controller configuration the firmware boots with: dsa-core's defaults (the paper's
 /// nominal point: μ = 125, r3 = 60 s⁻¹, κ = 0.5, synchronised estimator, Ke = 0.0157) at
-/// `pwm_hz`. The core's own stall guard stays off; the firmware's ([`guard::StallGuard`]
-/// with [`guard::StallConfig::default`]) is used instead.
+/// `pwm_hz`. The stall guard is the firmware's ([`guard::StallGuard`] with
+/// [`guard::StallConfig::default`]).
 pub fn default_config(pwm_hz: f32) -> Result<ControllerConfig, ConfigError> {
     ControllerConfig::builder().pwm_hz(pwm_hz).try_build()
 }

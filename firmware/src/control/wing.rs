@@ -227,7 +227,6 @@ pub fn fault_flag(f: Fault) -> FaultFlags {
         Fault::SupplyOutOfRange => FaultFlags::SUPPLY_OUT_OF_RANGE,
         Fault::EstimateLost => FaultFlags::ESTIMATE_LOST,
         Fault::NonFiniteOutput => FaultFlags::NON_FINITE_OUTPUT,
-        Fault::Stall => FaultFlags::STALL,
     }
 }
 
