@@ -14,6 +14,7 @@ setup-rust:
 
 fmt-check: setup-rust
 	$(CARGO) fmt --all -- --check
+	cd firmware && $(CARGO) fmt --all -- --check
 
 clippy: setup-rust
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
