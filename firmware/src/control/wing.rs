@@ -264,20 +264,10 @@ pub fn bridge_mode(c: &BridgeCommand) -> BridgeMode {
     }
 }
 
-/// Output-record code of a command: 0 coast, 1 forward, 2 reverse, 3 brake.
+/// Output-record code of a command: dsa-core's [`BridgeCommand::code`] (0 coast,
+/// 1 forward, 2 reverse, 3 brake), widened for the 32-bit record fields.
 pub fn command_code(c: &BridgeCommand) -> u32 {
-    match *c {
-        BridgeCommand::Coast => 0,
-        BridgeCommand::Drive {
-            direction: Direction::Forward,
-            ..
-        } => 1,
-        BridgeCommand::Drive {
-            direction: Direction::Reverse,
-            ..
-        } => 2,
-        BridgeCommand::Brake => 3,
-    }
+    u32::from(c.code())
 }
 
 #[cfg(test)]
