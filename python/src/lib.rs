@@ -1,9 +1,10 @@
 //! `dsa_wing._core`: the pyo3 extension module behind the Python package `dsa_wing`.
 //!
-//! A thin layer over the `dsa_sim` library: scenarios, closed-loop runs, (μ, r3) sweeps
-//! and the linear stability analysis, with numpy arrays out and Python exceptions that
-//! name the key. No physics lives here; every number comes from `dsa_sim`, so a run from
-//! Python is the same computation as `dsa-sim run` for the same scenario.
+//! A thin layer over the `dsa_sim` library: scenarios, closed-loop runs, (μ, r3) sweeps,
+//! the linear stability analysis, the two-wing pair (Fig. 5) and the Fig. 4–6 studies
+//! (collisions, inertia ratio, wing damage), with numpy arrays out and Python exceptions
+//! that name the key. No physics lives here; every number comes from `dsa_sim`, so a run
+//! from Python is the same computation as the `dsa-sim` command for the same scenario.
 //!
 //! Long computations release the GIL (`Python::detach`); sweeps run on rayon's pool (or on
 //! a pool of `threads` threads).
@@ -12,8 +13,10 @@ use pyo3::prelude::*;
 
 mod convert;
 mod errors;
+mod pair;
 mod run;
 mod scenario;
+mod studies;
 mod study;
 
 /// The extension module.
@@ -22,9 +25,13 @@ mod _core {
     #[pymodule_export]
     use crate::errors::{ParameterError, UnknownKeyError};
     #[pymodule_export]
+    use crate::pair::{simulate_pair, PairRun};
+    #[pymodule_export]
     use crate::run::{simulate, Run};
     #[pymodule_export]
     use crate::scenario::{key_specs, Scenario};
+    #[pymodule_export]
+    use crate::studies::{collision_sweep, damage_sweep, inertia_ratio_sweep};
     #[pymodule_export]
     use crate::study::{mu_thresholds, stability, sweep};
 

@@ -38,6 +38,7 @@ pub struct Run {
     run: dsa_sim::Run,
     arrays: Py<PyDict>,
     samples: Py<PyDict>,
+    load: Py<PyDict>,
 }
 
 fn frozen_array<'py, T: numpy::Element>(py: Python<'py>, v: &[T]) -> PyResult<Bound<'py, PyAny>> {
@@ -47,7 +48,7 @@ fn frozen_array<'py, T: numpy::Element>(py: Python<'py>, v: &[T]) -> PyResult<Bo
 }
 
 impl Run {
-    fn new(py: Python<'_>, run: dsa_sim::Run) -> PyResult<Run> {
+    pub(crate) fn new(py: Python<'_>, run: dsa_sim::Run) -> PyResult<Run> {
         let tr = &run.trace;
         let arrays = PyDict::new(py);
         let diff: Vec<f64> = tr
@@ -82,15 +83,25 @@ impl Run {
         samples.set_item("v1", frozen_array(py, &sa.v1)?)?;
         samples.set_item("v2", frozen_array(py, &sa.v2)?)?;
         samples.set_item("omega_true", frozen_array(py, &sa.omega_true)?)?;
+        let ld = &run.load;
+        let load = PyDict::new(py);
+        load.set_item("torque_n_m", frozen_array(py, &ld.torque_n_m)?)?;
+        load.set_item("force_raw_n", frozen_array(py, &ld.force_raw_n)?)?;
+        load.set_item("force_n", frozen_array(py, &ld.force_n)?)?;
         Ok(Run {
             run,
             arrays: arrays.unbind(),
             samples: samples.unbind(),
+            load: load.unbind(),
         })
     }
 
-    fn field<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    pub(crate) fn field<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
         self.arrays.bind(py).as_any().get_item(name)
+    }
+
+    pub(crate) fn arrays_copy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.arrays.bind(py).copy()
     }
 }
 
@@ -170,6 +181,16 @@ impl Run {
     #[getter]
     fn fault<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.field(py, "fault")
+    }
+
+    /// The external load per period (`dsa_sim::sim::LoadTrace`): `torque_n_m` (period-mean
+    /// load torque on the shaft: obstacle contact or coupling strings), and with an
+    /// obstacle the force sensor's `force_raw_n` (period-mean contact force at the lever
+    /// arm) and `force_n` (the same through the sensor's Kaiser FIR, the `/wing0/contact`
+    /// force). Empty arrays when not recorded (and the forces without an obstacle).
+    #[getter]
+    fn load<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.load.bind(py).copy()
     }
 
     /// Every ADC sample the controller received: `{"t", "v1", "v2", "omega_true"}`.

@@ -40,6 +40,23 @@ fn check_axis(name: &str, v: &[f64]) -> PyResult<()> {
     Ok(())
 }
 
+/// A rayon pool of `threads` threads (`None`: one per core, or `RAYON_NUM_THREADS`) for
+/// one call. A pool per call rather than rayon's global one: a process forked after a
+/// sweep (a fork-based ProcessPoolExecutor) would otherwise inherit a global pool whose
+/// threads do not exist in the child, and hang on its next sweep. The library's own
+/// parallel studies run inside it through `pool.install`.
+pub(crate) fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
+    if threads == Some(0) {
+        return Err(PyValueError::new_err(
+            "threads: must be a positive number of threads, or None for all cores",
+        ));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+}
+
 /// Runs every (r3[i], mu[j]) point in parallel with the GIL released and returns 2-D
 /// arrays indexed `[i_r3, j_mu]`: `frequency_hz` (NaN where not oscillating),
 /// `amplitude_deg`, `converged`, `oscillating`, `growth_per_s`, `max_real_eigenvalue`,
@@ -63,18 +80,7 @@ pub fn sweep<'py>(
         .iter()
         .flat_map(|r| mu.iter().map(move |m| (*m, *r)))
         .collect();
-    if threads == Some(0) {
-        return Err(PyValueError::new_err(
-            "threads: must be a positive number of threads, or None for all cores",
-        ));
-    }
-    // A pool per call rather than rayon's global one: a process forked after a sweep (a
-    // fork-based ProcessPoolExecutor) would otherwise inherit a global pool whose threads
-    // do not exist in the child, and hang on its next sweep.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    let pool = pool(threads)?;
     let points: Vec<SweepPoint> = py
         .detach(|| {
             pool.install(|| {

@@ -2,8 +2,9 @@
 
 A thin layer over the Rust simulator ``dsa_sim`` (the same closed loop around the same
 ``dsa-core`` controller as the ``dsa-sim`` command and the firmware), with numpy arrays
-out, sweeps in parallel with the GIL released, MCAP logs, and the paper's figures in
-:mod:`dsa_wing.figures`.
+out, sweeps in parallel with the GIL released, MCAP logs, the paper's Fig. 4–6 studies
+(:func:`collision_sweep`, :func:`simulate_pair`, :func:`inertia_ratio_sweep`,
+:func:`damage_sweep`), and the paper's figures in :mod:`dsa_wing.figures`.
 
 >>> import dsa_wing
 >>> run = dsa_wing.simulate(dsa={"mu": 125, "r3_per_s": 60})
@@ -38,10 +39,30 @@ from ._core import (
     __version__,
     key_specs,
 )
+from ._core import PairRun
 from ._mcap import RecordedRun, read_mcap
+from ._studies import (
+    CollisionSeries,
+    CollisionSweep,
+    DamageSweep,
+    DriveSeries,
+    InertiaRatioSweep,
+    PairSeries,
+    collision_sweep,
+    damage_sweep,
+    inertia_ratio_sweep,
+    simulate_pair,
+)
 
 __all__ = [
+    "CollisionSeries",
+    "CollisionSweep",
+    "DamageSweep",
+    "DriveSeries",
+    "InertiaRatioSweep",
     "MCAP_TOPICS",
+    "PairRun",
+    "PairSeries",
     "SECTIONS",
     "TRACE_FIELDS",
     "ParameterError",
@@ -51,13 +72,17 @@ __all__ = [
     "SweepResult",
     "UnknownKeyError",
     "__version__",
+    "collision_sweep",
+    "damage_sweep",
     "default_robot",
     "eigenvalues",
+    "inertia_ratio_sweep",
     "key_specs",
     "load_scenario",
     "read_mcap",
     "scenario",
     "simulate",
+    "simulate_pair",
     "stability",
     "sweep",
     "threshold_curve",
