@@ -25,12 +25,68 @@
 //! - **Triggered**: at the instants the controller's `SamplePlan` asks for (the PWM timer's
 //!   compare events on an STM32G4); see [`crate::sim`].
 //!
-//! Noise comes from a ChaCha8 generator seeded by the scenario's `sim.seed`, so a run is
-//! reproducible bit for bit.
+//! Noise comes from a xoshiro256++ generator ([`NoiseRng`]) seeded through SplitMix64 by
+//! the scenario's `sim.seed`, so a run is reproducible bit for bit, shaped by
+//! `rand_distr`'s ziggurat `StandardNormal`. xoshiro256++ passes BigCrush and PractRand; it
+//! is not cryptographic, which noise does not need, and it costs ≈ 1 ns per draw where
+//! ChaCha8 cost several.
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use rand::RngCore;
+use rand_distr::{Distribution, StandardNormal};
+
+/// xoshiro256++ (Blackman & Vigna, 2019), the state filled from a `u64` seed by SplitMix64
+/// as its authors recommend. Written out here (a dozen lines) so that the noise sequence
+/// of a seed is fixed by this file, whatever the versions of the `rand` crates.
+#[derive(Clone, Debug)]
+pub struct NoiseRng {
+    s: [u64; 4],
+}
+
+impl NoiseRng {
+    /// A generator for `seed`.
+    #[must_use]
+    pub fn seed_from_u64(seed: u64) -> NoiseRng {
+        let mut x = seed;
+        let mut next = || {
+            x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = x;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        NoiseRng {
+            s: [next(), next(), next(), next()],
+        }
+    }
+}
+
+impl RngCore for NoiseRng {
+    #[inline]
+    fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        out
+    }
+
+    #[inline]
+    fn next_u32(&mut self) -> u32 {
+        (self.next_u64() >> 32) as u32
+    }
+
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        for chunk in dst.chunks_mut(8) {
+            let b = self.next_u64().to_le_bytes();
+            chunk.copy_from_slice(&b[..chunk.len()]);
+        }
+    }
+}
 
 /// ADC parameters (SI).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,8 +115,9 @@ pub struct Adc {
     inv_lsb: f64,
     inv_ratio: f64,
     max_code: f64,
-    noise: Option<Normal<f64>>,
-    rng: ChaCha8Rng,
+    /// `σ` at the pin (V), 0 for none (then no draw is made).
+    sigma: f64,
+    rng: NoiseRng,
 }
 
 impl Adc {
@@ -74,12 +131,12 @@ impl Adc {
             inv_lsb: full / p.vref_v,
             inv_ratio: 1.0 / p.divider_ratio,
             max_code: full - 1.0,
-            noise: if p.noise_rms_v > 0.0 {
-                Normal::new(0.0, p.noise_rms_v).ok()
+            sigma: if p.noise_rms_v.is_finite() && p.noise_rms_v > 0.0 {
+                p.noise_rms_v
             } else {
-                None
+                0.0
             },
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: NoiseRng::seed_from_u64(seed),
         }
     }
 
@@ -102,8 +159,9 @@ impl Adc {
         let g = self.p.divider_ratio;
         let vr = self.p.divider_reference_v;
         let mut pin = vr + g * (v_terminal - vr);
-        if let Some(n) = &self.noise {
-            pin += n.sample(&mut self.rng);
+        if self.sigma > 0.0 {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            pin += self.sigma * z;
         }
         floor_nonneg((pin * self.inv_lsb).clamp(0.0, self.max_code + 0.5))
     }

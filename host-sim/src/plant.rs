@@ -16,7 +16,7 @@
 //! - [`SwitchingPlant`]: every PWM edge and every sample instant is an event; between
 //!   events the topology is fixed, the current follows the closed-form RL solution
 //!   ([`crate::motor::RlStep`], exact in L/R) and the mechanics take RK4 steps of at most
-//!   `sim.switching_step_us` while current flows (100 µs when floating). In coast the
+//!   `sim.switching_step_us` while current flows (250 µs when floating). In coast the
 //!   diode-clamp phase ends exactly at the current's zero crossing.
 
 use crate::motor::{terminal_voltages, BridgeParams, BridgeState, MotorParams, RlStep, Topology};
@@ -193,63 +193,95 @@ impl AveragedPlant {
 /// `Q_on = I_ss(T_on − τ(1 − e^{−T_on/τ}))` and
 /// `Q_off = i_∞ t_z + (i_on − i_∞) τ (1 − e^{−t_z/τ})` give `ī = (Q_on + Q_off)/T`, the
 /// supply energy `σV_s Q_on − V_s|Q_off|` and the diode loss `2V_f|Q_off|`.
-fn period_average(
-    m: &PlantModel,
+///
+/// [`DriveWave`] holds the ω-independent part (duty, ON time, `e^{−T_on/τ}`), so that the
+/// averages at the two speeds of [`LinearAverage`] share one exponential.
+#[derive(Clone, Copy, Debug)]
+struct DriveWave {
     cmd: DriveCommand,
-    omega: f64,
     period: f64,
     ideal: bool,
-) -> (f64, f64, f64, f64) {
-    let ke = m.motor.ke;
-    let (i, supply, diode) = electrical_average(m, cmd, omega, period, ideal);
-    (i, supply, diode, supply - diode - ke * omega * i * period)
+    sigma: f64,
+    t_on: f64,
+    tau: f64,
+    e_on: f64,
 }
 
-fn electrical_average(
-    m: &PlantModel,
-    cmd: DriveCommand,
-    omega: f64,
-    period: f64,
-    ideal: bool,
-) -> (f64, f64, f64) {
-    let (r, ke) = (m.motor.resistance, m.motor.ke);
-    let vs = m.bridge.supply_v;
-    match cmd {
-        DriveCommand::Drive { duty } if duty != 0.0 => {
-            let sigma = duty.signum();
-            let i_ss = (sigma * vs - ke * omega) / r;
-            let t_on = duty.abs().min(1.0) * period;
-            if ideal {
-                let q = i_ss * t_on;
-                return (q / period, sigma * vs * q, 0.0);
+impl DriveWave {
+    #[inline]
+    fn new(m: &PlantModel, cmd: DriveCommand, period: f64, ideal: bool) -> DriveWave {
+        let tau = m.motor.inductance / m.motor.resistance;
+        let (sigma, t_on, e_on) = match cmd {
+            DriveCommand::Drive { duty } if duty != 0.0 => {
+                let t_on = duty.abs().min(1.0) * period;
+                let e_on = if ideal { 0.0 } else { (-t_on / tau).exp() };
+                (duty.signum(), t_on, e_on)
             }
-            let tau = m.motor.inductance / r;
-            let e_on = (-t_on / tau).exp();
-            let q_on = i_ss * (t_on - tau * (1.0 - e_on));
-            let i_on = i_ss * (1.0 - e_on);
-            let mut q_off = 0.0;
-            if i_on != 0.0 {
-                let clamp = vs + 2.0 * m.bridge.diode_drop_v;
-                let i_inf = (-i_on.signum() * clamp - ke * omega) / r;
-                let ratio = 1.0 - i_on / i_inf;
-                if i_inf * i_on < 0.0 && ratio > 1.0 {
-                    let t_full = tau * ratio.ln();
-                    let (t_z, e_z) = if t_full <= period - t_on {
-                        (t_full, 1.0 / ratio) // e^{−t_z/τ} = 1/ratio exactly
-                    } else {
-                        (period - t_on, (-(period - t_on) / tau).exp())
-                    };
-                    q_off = i_inf * t_z + (i_on - i_inf) * tau * (1.0 - e_z);
-                }
-            }
-            (
-                (q_on + q_off) / period,
-                sigma * vs * q_on - vs * q_off.abs(),
-                2.0 * m.bridge.diode_drop_v * q_off.abs(),
-            )
+            _ => (0.0, 0.0, 0.0),
+        };
+        DriveWave {
+            cmd,
+            period,
+            ideal,
+            sigma,
+            t_on,
+            tau,
+            e_on,
         }
-        DriveCommand::Brake => (-ke * omega / r, 0.0, 0.0),
-        _ => (0.0, 0.0, 0.0),
+    }
+
+    /// `(mean current, supply, diode, copper)` at speed `omega`, see above.
+    #[inline]
+    fn average(&self, m: &PlantModel, omega: f64) -> (f64, f64, f64, f64) {
+        let ke = m.motor.ke;
+        let (i, supply, diode) = self.electrical(m, omega);
+        (
+            i,
+            supply,
+            diode,
+            supply - diode - ke * omega * i * self.period,
+        )
+    }
+
+    #[inline]
+    fn electrical(&self, m: &PlantModel, omega: f64) -> (f64, f64, f64) {
+        let (r, ke) = (m.motor.resistance, m.motor.ke);
+        let vs = m.bridge.supply_v;
+        let period = self.period;
+        match self.cmd {
+            DriveCommand::Drive { duty } if duty != 0.0 => {
+                let (sigma, t_on, tau, e_on) = (self.sigma, self.t_on, self.tau, self.e_on);
+                let i_ss = (sigma * vs - ke * omega) / r;
+                if self.ideal {
+                    let q = i_ss * t_on;
+                    return (q / period, sigma * vs * q, 0.0);
+                }
+                let q_on = i_ss * (t_on - tau * (1.0 - e_on));
+                let i_on = i_ss * (1.0 - e_on);
+                let mut q_off = 0.0;
+                if i_on != 0.0 {
+                    let clamp = vs + 2.0 * m.bridge.diode_drop_v;
+                    let i_inf = (-i_on.signum() * clamp - ke * omega) / r;
+                    let ratio = 1.0 - i_on / i_inf;
+                    if i_inf * i_on < 0.0 && ratio > 1.0 {
+                        let t_full = tau * ratio.ln();
+                        let (t_z, e_z) = if t_full <= period - t_on {
+                            (t_full, 1.0 / ratio) // e^{−t_z/τ} = 1/ratio exactly
+                        } else {
+                            (period - t_on, (-(period - t_on) / tau).exp())
+                        };
+                        q_off = i_inf * t_z + (i_on - i_inf) * tau * (1.0 - e_z);
+                    }
+                }
+                (
+                    (q_on + q_off) / period,
+                    sigma * vs * q_on - vs * q_off.abs(),
+                    2.0 * m.bridge.diode_drop_v * q_off.abs(),
+                )
+            }
+            DriveCommand::Brake => (-ke * omega / r, 0.0, 0.0),
+            _ => (0.0, 0.0, 0.0),
+        }
     }
 }
 
@@ -284,8 +316,9 @@ impl LinearAverage {
             };
         }
         let d = 1.0;
-        let (i0, s0, q0, c0) = period_average(m, cmd, omega, period, ideal);
-        let (i1, s1, q1, c1) = period_average(m, cmd, omega + d, period, ideal);
+        let wave = DriveWave::new(m, cmd, period, ideal);
+        let (i0, s0, q0, c0) = wave.average(m, omega);
+        let (i1, s1, q1, c1) = wave.average(m, omega + d);
         LinearAverage {
             omega_ref: omega,
             current: i0,
@@ -400,6 +433,11 @@ impl Plant for AveragedPlant {
     }
 }
 
+/// Largest RK4 step of the switching plant while the bridge floats (zero current, no
+/// motor torque: the wing's free dynamics, which the averaged plant integrates with one
+/// 500 µs step per period). 250 µs moves the nominal amplitude by 2e-9 relative to 100 µs.
+const H_FLOAT: f64 = 250e-6;
+
 /// Switching fidelity, see the module docs.
 #[derive(Clone, Debug)]
 pub struct SwitchingPlant {
@@ -422,7 +460,7 @@ impl SwitchingPlant {
             i: 0.0,
             ledger: Ledger::default(),
             h_conduct,
-            h_float: 100e-6_f64.max(h_conduct),
+            h_float: H_FLOAT.max(h_conduct),
         }
     }
 
@@ -473,8 +511,11 @@ impl SwitchingPlant {
                     }
                 }
             }
+            // The end current comes with the step's values (same exponential, squared).
+            let mut i_end = step.steady() + step.transient();
             if h > 0.0 {
                 let ((qi, qi2), cur) = step.step_values(h);
+                i_end = cur[2];
                 // RK4 evaluates the torque at exactly t = 0, h/2 and h.
                 let tq = [kt * cur[0], kt * cur[1], kt * cur[2]];
                 m.mech
@@ -501,7 +542,7 @@ impl SwitchingPlant {
                     Topology::Float => {}
                 }
             }
-            self.i = if to_zero { 0.0 } else { step.current(h) };
+            self.i = if to_zero { 0.0 } else { i_end };
             left -= h;
         }
         charge

@@ -64,6 +64,26 @@ pub struct Trace {
     pub fault: Vec<u16>,
 }
 
+impl Trace {
+    /// Reserves room for `n` more periods in every series.
+    pub fn reserve(&mut self, n: usize) {
+        self.t.reserve(n);
+        self.phi.reserve(n);
+        self.phi_dot.reserve(n);
+        self.tau_d.reserve(n);
+        self.u.reserve(n);
+        self.duty.reserve(n);
+        self.current.reserve(n);
+        self.current_end.reserve(n);
+        self.v_terminal1.reserve(n);
+        self.v_terminal2.reserve(n);
+        self.omega_est.reserve(n);
+        self.valid.reserve(n);
+        self.bridge_mode.reserve(n);
+        self.fault.reserve(n);
+    }
+}
+
 /// Every ADC sample the controller received.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct SampleTrace {
@@ -344,6 +364,16 @@ impl<P: Plant> WingLoop<P> {
         let plan = ctl.last_output().next_plan;
         let adc = Adc::new(s.adc_params(), s.get_f64("sim.seed") as u64);
         let clock = FreeRunningClock::new(adc.params());
+        let n_win = usize::try_from(n_periods - win_start.min(n_periods)).unwrap_or(0);
+        let n_load = if record || obstacle.is_some() {
+            usize::try_from(n_periods).unwrap_or(0)
+        } else {
+            0
+        };
+        let mut trace = Trace::default();
+        if record {
+            trace.reserve(usize::try_from(n_periods).unwrap_or(0));
+        }
         Ok(WingLoop {
             plant,
             ctl,
@@ -362,13 +392,13 @@ impl<P: Plant> WingLoop<P> {
             obstacle,
             obstacle_on: false,
             switch,
-            trace: Trace::default(),
+            trace,
             samples: SampleTrace::default(),
-            win_t: Vec::new(),
-            win_phi: Vec::new(),
-            win_ledger: Vec::new(),
-            load_torque: Vec::new(),
-            obstacle_active: Vec::new(),
+            win_t: Vec::with_capacity(n_win),
+            win_phi: Vec::with_capacity(n_win),
+            win_ledger: Vec::with_capacity(n_win),
+            load_torque: Vec::with_capacity(n_load),
+            obstacle_active: Vec::with_capacity(n_load),
             offsets: Vec::with_capacity(16),
             readings: Vec::with_capacity(16),
             sync_buf: Vec::with_capacity(16),
@@ -413,13 +443,22 @@ impl<P: Plant> WingLoop<P> {
             }
         }
         let drive = to_drive(self.cmd);
-        let impulse0 = self.plant.ledger().mech.load_impulse;
+        // The load series feed the contact summary (obstacle) and the recorded LoadTrace
+        // only: not kept otherwise.
+        let keep_load = self.record || self.obstacle.is_some();
+        let impulse0 = if keep_load {
+            self.plant.ledger().mech.load_impulse
+        } else {
+            0.0
+        };
         let res = self
             .plant
             .run_period(drive, period, &self.offsets, &mut self.readings);
-        self.load_torque
-            .push((self.plant.ledger().mech.load_impulse - impulse0) / period);
-        self.obstacle_active.push(self.obstacle_on);
+        if keep_load {
+            self.load_torque
+                .push((self.plant.ledger().mech.load_impulse - impulse0) / period);
+            self.obstacle_active.push(self.obstacle_on);
+        }
         self.sync_buf.clear();
         let (mut last_v1, mut last_v2) = (f64::NAN, f64::NAN);
         let (mut w_sum, mut w_n) = (0.0, 0u32);
