@@ -39,3 +39,42 @@ def test_module_entry_point(tmp_path):
     )
     assert "fig3ab.png" in p.stdout
     assert _is_png(tmp_path / "fig3ab.png")
+
+
+# Figs. 4–6 on their repository scenarios with few points. Expected: a PNG file (the
+# signature) that is not empty; the numbers themselves are checked in test_studies.py.
+
+
+def test_fig4_collisions(tmp_path):
+    out = figures.fig4(tmp_path / "fig4.png", angles_deg=[45, 0, -22.5])
+    assert _is_png(out) and (tmp_path / "fig4.png").stat().st_size > 10_000
+    # Without the time-series panel B.
+    assert _is_png(figures.fig4(tmp_path / "fig4_ce.png", angles_deg=[0], trace_angle_deg=None))
+
+
+def test_fig5_pair_and_inertia_ratio(tmp_path):
+    assert _is_png(figures.fig5ef(tmp_path / "fig5ef.png", duration_s=0.8))
+    assert _is_png(figures.fig5gh(tmp_path / "fig5gh.png", ratios=[0.9, 1.2]))
+
+
+def test_fig6_damage(tmp_path):
+    out = figures.fig6cd(tmp_path / "fig6cd.png", cuts=[0, 0.25])
+    assert _is_png(out) and (tmp_path / "fig6cd.png").stat().st_size > 10_000
+
+
+def test_entry_point_comma_separated_only(tmp_path):
+    # Expected: `--only a,b c` writes exactly those figures; an unknown name is a usage
+    # error (exit 2, argparse) naming it.
+    p = subprocess.run(
+        [sys.executable, "-m", "dsa_wing.figures", "--out", str(tmp_path), "--quick",
+         "--only", "fig4,fig6cd", "fig5gh"],
+        capture_output=True, text=True, check=True,
+    )
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["fig4.png", "fig5gh.png", "fig6cd.png"]
+    assert all(_is_png(x) for x in tmp_path.iterdir())
+    assert "3 figure(s)" in p.stdout
+    bad = subprocess.run(
+        [sys.executable, "-m", "dsa_wing.figures", "--out", str(tmp_path), "--only", "fig9"],
+        capture_output=True, text=True,
+    )
+    assert bad.returncode == 2 and "fig9" in bad.stderr
