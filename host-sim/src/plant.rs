@@ -194,8 +194,9 @@ impl AveragedPlant {
 /// `Q_off = i_∞ t_z + (i_on − i_∞) τ (1 − e^{−t_z/τ})` give `ī = (Q_on + Q_off)/T`, the
 /// supply energy `σV_s Q_on − V_s|Q_off|` and the diode loss `2V_f|Q_off|`.
 ///
-/// [`DriveWave`] holds the ω-independent part (duty, ON time, `e^{−T_on/τ}`), so that the
-/// averages at the two speeds of [`LinearAverage`] share one exponential.
+/// [`DriveWave`] holds the ω-independent part (duty, ON time, `e^{−T_on/τ}`, one `exp` per
+/// period) and returns the averages with their exact ω-derivatives (what
+/// [`LinearAverage`] needs), so a period costs one `exp` and one `ln`.
 #[derive(Clone, Copy, Debug)]
 struct DriveWave {
     cmd: DriveCommand,
@@ -230,63 +231,96 @@ impl DriveWave {
         }
     }
 
-    /// `(mean current, supply, diode, copper)` at speed `omega`, see above.
+    /// `(mean current, supply, diode, copper)` at speed `omega` (see above) and their
+    /// derivatives with respect to `omega`, in closed form (the only transcendental is the
+    /// `ln` of the clamp time).
     #[inline]
-    fn average(&self, m: &PlantModel, omega: f64) -> (f64, f64, f64, f64) {
+    fn average_and_slope(&self, m: &PlantModel, omega: f64) -> ([f64; 4], [f64; 4]) {
         let ke = m.motor.ke;
-        let (i, supply, diode) = self.electrical(m, omega);
+        let ([i, supply, diode], [di, dsupply, ddiode]) = self.electrical(m, omega);
+        let t = self.period;
         (
-            i,
-            supply,
-            diode,
-            supply - diode - ke * omega * i * self.period,
+            [i, supply, diode, supply - diode - ke * omega * i * t],
+            [
+                di,
+                dsupply,
+                ddiode,
+                dsupply - ddiode - ke * t * (i + omega * di),
+            ],
         )
     }
 
+    /// `([ī, supply, diode], [dī/dω, d supply/dω, d diode/dω])`.
     #[inline]
-    fn electrical(&self, m: &PlantModel, omega: f64) -> (f64, f64, f64) {
+    fn electrical(&self, m: &PlantModel, omega: f64) -> ([f64; 3], [f64; 3]) {
         let (r, ke) = (m.motor.resistance, m.motor.ke);
         let vs = m.bridge.supply_v;
         let period = self.period;
+        // Every current here is affine in ω with this slope.
+        let k = -ke / r;
         match self.cmd {
             DriveCommand::Drive { duty } if duty != 0.0 => {
                 let (sigma, t_on, tau, e_on) = (self.sigma, self.t_on, self.tau, self.e_on);
                 let i_ss = (sigma * vs - ke * omega) / r;
                 if self.ideal {
                     let q = i_ss * t_on;
-                    return (q / period, sigma * vs * q, 0.0);
+                    let dq = k * t_on;
+                    return (
+                        [q / period, sigma * vs * q, 0.0],
+                        [dq / period, sigma * vs * dq, 0.0],
+                    );
                 }
-                let q_on = i_ss * (t_on - tau * (1.0 - e_on));
-                let i_on = i_ss * (1.0 - e_on);
-                let mut q_off = 0.0;
+                let a_on = t_on - tau * (1.0 - e_on);
+                let b_on = 1.0 - e_on;
+                let (q_on, dq_on) = (i_ss * a_on, k * a_on);
+                let (i_on, di_on) = (i_ss * b_on, k * b_on);
+                let (mut q_off, mut dq_off) = (0.0, 0.0);
                 if i_on != 0.0 {
                     let clamp = vs + 2.0 * m.bridge.diode_drop_v;
                     let i_inf = (-i_on.signum() * clamp - ke * omega) / r;
-                    let ratio = 1.0 - i_on / i_inf;
+                    let inv_inf = 1.0 / i_inf;
+                    let ratio = 1.0 - i_on * inv_inf;
                     if i_inf * i_on < 0.0 && ratio > 1.0 {
+                        // d ratio/dω = −(i_on' i_∞ − i_on i_∞')/i_∞², i_on' = k b_on, i_∞' = k.
+                        let dratio = -k * (b_on * i_inf - i_on) * inv_inf * inv_inf;
                         let t_full = tau * ratio.ln();
-                        let (t_z, e_z) = if t_full <= period - t_on {
-                            (t_full, 1.0 / ratio) // e^{−t_z/τ} = 1/ratio exactly
+                        let (t_z, dt_z, e_z, de_z) = if t_full <= period - t_on {
+                            // e^{−t_z/τ} = 1/ratio exactly.
+                            let e_z = 1.0 / ratio;
+                            (t_full, tau * dratio * e_z, e_z, -e_z * e_z * dratio)
                         } else {
-                            (period - t_on, (-(period - t_on) / tau).exp())
+                            let t_z = period - t_on;
+                            (t_z, 0.0, (-t_z / tau).exp(), 0.0)
                         };
                         q_off = i_inf * t_z + (i_on - i_inf) * tau * (1.0 - e_z);
+                        dq_off = k * t_z + i_inf * dt_z + (di_on - k) * tau * (1.0 - e_z)
+                            - (i_on - i_inf) * tau * de_z;
                     }
                 }
+                let sq = if q_off < 0.0 { -1.0 } else { 1.0 };
+                let vf2 = 2.0 * m.bridge.diode_drop_v;
                 (
-                    (q_on + q_off) / period,
-                    sigma * vs * q_on - vs * q_off.abs(),
-                    2.0 * m.bridge.diode_drop_v * q_off.abs(),
+                    [
+                        (q_on + q_off) / period,
+                        sigma * vs * q_on - vs * q_off.abs(),
+                        vf2 * q_off.abs(),
+                    ],
+                    [
+                        (dq_on + dq_off) / period,
+                        sigma * vs * dq_on - vs * sq * dq_off,
+                        vf2 * sq * dq_off,
+                    ],
                 )
             }
-            DriveCommand::Brake => (-ke * omega / r, 0.0, 0.0),
-            _ => (0.0, 0.0, 0.0),
+            DriveCommand::Brake => ([-ke * omega / r, 0.0, 0.0], [k, 0.0, 0.0]),
+            _ => ([0.0; 3], [0.0; 3]),
         }
     }
 }
 
 /// A period's averages, linearised in ω about the speed at the period start (they are
-/// affine in ω up to the small dependence of the diode-clamp time on the back-EMF).
+/// affine in ω up to the small dependence of the diode-clamp time on the back-EMF): the
+/// tangent at the start speed, in closed form.
 #[derive(Clone, Copy, Debug)]
 struct LinearAverage {
     omega_ref: f64,
@@ -315,20 +349,18 @@ impl LinearAverage {
                 copper_slope: 0.0,
             };
         }
-        let d = 1.0;
         let wave = DriveWave::new(m, cmd, period, ideal);
-        let (i0, s0, q0, c0) = wave.average(m, omega);
-        let (i1, s1, q1, c1) = wave.average(m, omega + d);
+        let ([i0, s0, q0, c0], [di, ds, dq, dc]) = wave.average_and_slope(m, omega);
         LinearAverage {
             omega_ref: omega,
             current: i0,
-            current_slope: (i1 - i0) / d,
+            current_slope: di,
             supply: s0,
-            supply_slope: (s1 - s0) / d,
+            supply_slope: ds,
             diode: q0,
-            diode_slope: (q1 - q0) / d,
+            diode_slope: dq,
             copper: c0,
-            copper_slope: (c1 - c0) / d,
+            copper_slope: dc,
         }
     }
 
@@ -756,6 +788,34 @@ mod tests {
         let (ea, eb) = (sw.ledger().elec.supply, av.ledger().elec.supply);
         assert!((ea / eb - 1.0).abs() < 1e-5, "{ea} vs {eb}");
         assert!(sw.current() == 0.0, "current decayed to zero in coast");
+    }
+
+    // The closed-form ω-derivatives of the period averages equal central differences of the
+    // averages themselves, in drive (forward, reverse, clamp capped at the period end),
+    // ideal drive and brake.
+    #[test]
+    fn period_average_slopes_are_derivatives() {
+        let m = model();
+        for (duty, ideal) in [(0.7, false), (-0.4, false), (0.999, false), (0.5, true)] {
+            for cmd in [DriveCommand::Drive { duty }, DriveCommand::Brake] {
+                let w = DriveWave::new(&m, cmd, 500e-6, ideal);
+                for omega in [-300.0, -20.0, 0.0, 35.0, 250.0] {
+                    let (_, d) = w.average_and_slope(&m, omega);
+                    let h = 1e-3;
+                    let (p, _) = w.average_and_slope(&m, omega + h);
+                    let (q, _) = w.average_and_slope(&m, omega - h);
+                    for j in 0..4 {
+                        let fd = (p[j] - q[j]) / (2.0 * h);
+                        let scale = fd.abs().max(1e-9);
+                        assert!(
+                            (d[j] - fd).abs() < 1e-6 * scale,
+                            "{cmd:?} ω {omega} term {j}: {} vs {fd}",
+                            d[j]
+                        );
+                    }
+                }
+            }
+        }
     }
 
     // Coast after drive: samples in the diode clamp read the clamp, later ones float at
