@@ -43,6 +43,7 @@ pub mod scenario;
 pub mod sim;
 pub mod stability;
 pub mod sweep;
+pub mod telemetry_capture;
 pub mod units;
 pub mod wing;
 

@@ -160,6 +160,21 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Convert a capture of the firmware's telemetry UART (raw bytes, docs/telemetry.md)
+    /// into an MCAP log with the simulator's topics (`/left/...`, `/right/...`).
+    TelemetryToMcap {
+        /// The capture: the raw byte stream as a serial adapter recorded it.
+        capture: PathBuf,
+        /// MCAP output path (written via `<out>.partial`, renamed when complete).
+        #[arg(long)]
+        out: PathBuf,
+        /// The firmware's PWM frequency, Hz: the time base (`period_index / pwm_hz`).
+        #[arg(long, default_value_t = 2000.0)]
+        pwm_hz: f64,
+        /// Print the capture summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// List every scenario key with its default and allowed values.
     Keys,
 }
@@ -523,6 +538,49 @@ fn run(cli: Cli) -> Result<(), SimError> {
                 st.sync_intact_amplitude_deg
             );
             print!("{text}");
+        }
+        Cmd::TelemetryToMcap {
+            capture,
+            out,
+            pwm_hz,
+            json,
+        } => {
+            let sm = dsa_sim::telemetry_capture::capture_file_to_mcap(&capture, pwm_hz, &out)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&sm).map_err(|e| SimError::Mcap(e.to_string()))?
+                );
+            } else {
+                println!(
+                    "{}: {} bytes, {} frames ({} rejected, {} lost by sequence number), {} status",
+                    capture.display(),
+                    sm.bytes,
+                    sm.frames,
+                    sm.decode_errors,
+                    sm.lost_frames,
+                    sm.status_frames
+                );
+                for (name, w) in [("left", &sm.left), ("right", &sm.right)] {
+                    if let (Some(a), Some(b)) = (w.first_period, w.last_period) {
+                        println!(
+                            "{name:5} {} samples, periods {a}..={b}{}",
+                            w.samples,
+                            if w.restarts > 0 {
+                                format!(", {} restarts", w.restarts)
+                            } else {
+                                String::new()
+                            }
+                        );
+                    }
+                }
+                println!(
+                    "wrote {} ({:.3} s at {} Hz)",
+                    out.display(),
+                    sm.duration_s,
+                    sm.pwm_hz
+                );
+            }
         }
         Cmd::Keys => {
             let mut out = std::io::stdout().lock();

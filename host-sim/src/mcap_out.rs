@@ -50,7 +50,7 @@ pub const TOPICS: &[(&str, &[&str])] = &[
     ("motor", &["current_a", "current_end_a", "torque_n_mm"]),
 ];
 
-fn schema(name: &str, fields: &[&str]) -> String {
+pub(crate) fn schema(name: &str, fields: &[&str]) -> String {
     let props: Vec<String> = fields
         .iter()
         .map(|f| format!("\"{f}\":{{\"type\":\"number\"}}"))
@@ -76,7 +76,7 @@ fn num(x: f64) -> String {
     }
 }
 
-fn message(fields: &[&str], values: &[f64]) -> String {
+pub(crate) fn message(fields: &[&str], values: &[f64]) -> String {
     let mut s = String::with_capacity(24 * fields.len());
     s.push('{');
     for (i, (f, v)) in fields.iter().zip(values).enumerate() {
@@ -92,11 +92,11 @@ fn message(fields: &[&str], values: &[f64]) -> String {
     s
 }
 
-fn ns(t: f64) -> u64 {
+pub(crate) fn ns(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64
 }
 
-fn mcap_err(e: mcap::McapError) -> SimError {
+pub(crate) fn mcap_err(e: mcap::McapError) -> SimError {
     SimError::Mcap(e.to_string())
 }
 
@@ -146,7 +146,10 @@ pub fn expected_pair_counts(run: &PairRun) -> BTreeMap<String, usize> {
     m
 }
 
-fn via_partial(path: &Path, f: impl FnOnce(&Path) -> Result<(), SimError>) -> Result<(), SimError> {
+pub(crate) fn via_partial(
+    path: &Path,
+    f: impl FnOnce(&Path) -> Result<(), SimError>,
+) -> Result<(), SimError> {
     let tmp: PathBuf = {
         let mut s = path.as_os_str().to_owned();
         s.push(".partial");
@@ -219,9 +222,9 @@ pub fn write_pair_mcap(run: &PairRun, path: &Path) -> Result<(), SimError> {
     })
 }
 
-type McapWriter = mcap::Writer<BufWriter<File>>;
+pub(crate) type McapWriter = mcap::Writer<BufWriter<File>>;
 
-fn open(path: &Path) -> Result<McapWriter, SimError> {
+pub(crate) fn open(path: &Path) -> Result<McapWriter, SimError> {
     let io = |e: std::io::Error| SimError::Io {
         path: path.display().to_string(),
         source: e,

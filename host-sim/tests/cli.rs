@@ -122,3 +122,85 @@ fn bad_range_syntax_is_rejected() {
     assert_eq!(code, 2);
     assert!(err.contains("--mu"), "{err}");
 }
+
+// telemetry-to-mcap: a valid capture converts (summary as JSON); a missing file, a file
+// with no telemetry frame and a bad --pwm-hz exit 2 naming the problem, with no output.
+#[test]
+fn telemetry_to_mcap_converts_and_rejects() {
+    use dsa_telemetry::{
+        encode_into, BridgeMode, ControllerMode, FaultFlags, Frame, Sample, Wing, MAX_FRAME_LEN,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("cap.bin");
+    let mut wire = vec![0u8];
+    for p in 0..40u32 {
+        let s = Sample {
+            wing: if p % 2 == 0 { Wing::Left } else { Wing::Right },
+            period_index: p / 2,
+            v1_v: 1.0,
+            v2_v: 0.5,
+            omega_est_rad_s: 2.0,
+            omega_valid: true,
+            tau_d: 0.1,
+            duty: 0.3,
+            bridge: BridgeMode::Forward,
+            controller_mode: ControllerMode::Async,
+            faults: FaultFlags::NONE,
+            supply_v: 15.0,
+        };
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        let n = encode_into(&Frame::new(p as u16, s), &mut buf).unwrap();
+        wire.extend_from_slice(&buf[..n]);
+    }
+    std::fs::write(&cap, &wire).unwrap();
+    let out = dir.path().join("rec.mcap");
+    let (code, stdout, err) = dsa_sim(&[
+        "telemetry-to-mcap",
+        cap.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["frames"], 40);
+    assert_eq!(v["left"]["samples"], 20);
+    assert_eq!(v["right"]["last_period"], 19);
+    // 20 periods at 2 kHz; the last command is stamped at the end of period 20 (10.5 ms).
+    assert!((v["duration_s"].as_f64().unwrap() - 0.0105).abs() < 1e-12);
+    assert!(out.exists());
+
+    let none = dir.path().join("none.mcap");
+    let (code, _, err) = dsa_sim(&[
+        "telemetry-to-mcap",
+        "/nonexistent/cap.bin",
+        "--out",
+        none.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("/nonexistent/cap.bin"), "{err}");
+    let junk = dir.path().join("junk.bin");
+    std::fs::write(&junk, b"hello world\n\0more").unwrap();
+    let (code, _, err) = dsa_sim(&[
+        "telemetry-to-mcap",
+        junk.to_str().unwrap(),
+        "--out",
+        none.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no valid telemetry Sample frame"), "{err}");
+    let (code, _, err) = dsa_sim(&[
+        "telemetry-to-mcap",
+        cap.to_str().unwrap(),
+        "--out",
+        none.to_str().unwrap(),
+        "--pwm-hz=-5",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--pwm-hz") && err.contains("[1, 1000000]"),
+        "{err}"
+    );
+    assert!(!none.exists());
+    assert!(!dir.path().join("none.mcap.partial").exists());
+}
