@@ -45,6 +45,14 @@ pub enum SimError {
     /// An analysis request that makes no sense for the data (e.g. empty range).
     #[error("{0}")]
     Request(String),
+    /// The controller of a [`crate::sim::simulate_with_controller`] run failed a tick.
+    #[error("period {period}: controller: {message}")]
+    Controller {
+        /// The period whose tick failed (0-based).
+        period: u64,
+        /// What the controller reported.
+        message: String,
+    },
 }
 
 impl SimError {

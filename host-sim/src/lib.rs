@@ -51,6 +51,9 @@ pub use calibrate::{calibrate, CalibrationFit, CalibrationOptions};
 pub use error::SimError;
 pub use mcap_out::write_mcap;
 pub use scenario::{Fidelity, Scenario, Value};
-pub use sim::{simulate, simulate_with, Run, RunOptions, Summary, Trace};
+pub use sim::{
+    simulate, simulate_with, simulate_with_controller, Run, RunOptions, Summary, TickController,
+    Trace,
+};
 pub use stability::{stability, StabilityReport};
 pub use sweep::{sweep, SweepPoint, SweepSpec};

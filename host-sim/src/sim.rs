@@ -12,10 +12,16 @@
 //!
 //! The controller never sees the true velocity: only terminal voltages through the ADC
 //! model. The true state is logged next to the estimate for comparison.
+//!
+//! The controller side is anything with dsa-core's tick interface ([`TickController`]):
+//! [`simulate`] closes the loop around `Controller` itself, [`simulate_with_controller`]
+//! around a controller of the caller's (the firmware's processor-in-the-loop run closes it
+//! around the firmware in QEMU, `firmware/pil-host`).
 
+use std::convert::Infallible;
 use std::time::Instant;
 
-use dsa_core::controller::{Controller, Mode, TickInput};
+use dsa_core::controller::{Controller, Mode, TickInput, TickOutput};
 use dsa_core::estimator::{EstimatorConfig, TerminalSample};
 use dsa_core::mapper::{BridgeCommand, Direction};
 use serde::Serialize;
@@ -222,6 +228,95 @@ impl std::fmt::Debug for RunOptions<'_> {
     }
 }
 
+/// The controller side of the closed loop: dsa-core's tick interface
+/// (docs/core-api.md), as [`Controller`] has it, with a fallible tick for controllers
+/// that live elsewhere (a board behind a link).
+///
+/// Per period the loop calls [`on_adc_sample`](Self::on_adc_sample) for every
+/// free-running sample (paper's estimator only), then [`tick`](Self::tick) once with the
+/// period's synchronised samples and the supply; the command and plan it returns drive the
+/// next period. [`set_mode`](Self::set_mode) is called before the first period (the
+/// scenario's `sim.mode`) and at `sim.mode_switch_s`.
+///
+/// ```
+/// use dsa_core::controller::{Controller, ControllerConfig, Mode, TickInput};
+/// use dsa_sim::sim::TickController;
+///
+/// let mut ctl = Controller::new(ControllerConfig::builder().try_build().unwrap());
+/// TickController::set_mode(&mut ctl, Mode::Async);
+/// let first = TickController::last_output(&ctl);
+/// let out = TickController::tick(&mut ctl, &TickInput { sync_samples: &[], supply_v: 15.0 });
+/// assert!(out.is_ok());
+/// # let _ = first;
+/// ```
+pub trait TickController {
+    /// Why a tick failed (a lost link, a reply out of step); [`Infallible`] for
+    /// [`Controller`].
+    type Error: std::fmt::Display;
+
+    /// Switches the controller's mode (filter state kept).
+    fn set_mode(&mut self, mode: Mode);
+
+    /// Feeds one free-running ADC sample (the paper's estimator).
+    fn on_adc_sample(&mut self, sample: TerminalSample);
+
+    /// The output in force before the next tick: before the first one, the initial state
+    /// whose `command` and `next_plan` drive the first period.
+    fn last_output(&self) -> TickOutput;
+
+    /// One control period, at its end.
+    fn tick(&mut self, input: &TickInput<'_>) -> Result<TickOutput, Self::Error>;
+}
+
+impl TickController for Controller {
+    type Error = Infallible;
+
+    #[inline]
+    fn set_mode(&mut self, mode: Mode) {
+        Controller::set_mode(self, mode);
+    }
+
+    #[inline]
+    fn on_adc_sample(&mut self, sample: TerminalSample) {
+        Controller::on_adc_sample(self, sample);
+    }
+
+    #[inline]
+    fn last_output(&self) -> TickOutput {
+        *Controller::last_output(self)
+    }
+
+    #[inline]
+    fn tick(&mut self, input: &TickInput<'_>) -> Result<TickOutput, Infallible> {
+        Ok(Controller::tick(self, input))
+    }
+}
+
+/// A borrowed controller is one: the loop can run around a controller the caller keeps.
+impl<T: TickController + ?Sized> TickController for &mut T {
+    type Error = T::Error;
+
+    #[inline]
+    fn set_mode(&mut self, mode: Mode) {
+        (**self).set_mode(mode);
+    }
+
+    #[inline]
+    fn on_adc_sample(&mut self, sample: TerminalSample) {
+        (**self).on_adc_sample(sample);
+    }
+
+    #[inline]
+    fn last_output(&self) -> TickOutput {
+        (**self).last_output()
+    }
+
+    #[inline]
+    fn tick(&mut self, input: &TickInput<'_>) -> Result<TickOutput, T::Error> {
+        (**self).tick(input)
+    }
+}
+
 fn to_drive(c: BridgeCommand) -> DriveCommand {
     match c {
         BridgeCommand::Drive {
@@ -249,6 +344,36 @@ pub fn simulate(s: &Scenario) -> Result<Run, SimError> {
 /// Runs a scenario with options.
 pub fn simulate_with(s: &Scenario, opts: &RunOptions<'_>) -> Result<Run, SimError> {
     s.check_consistency()?;
+    let mut ctl = Controller::new(s.controller_config()?);
+    simulate_with_controller(s, &mut ctl, opts)
+}
+
+/// Runs a scenario's plant closed around `ctl` instead of the scenario's own
+/// [`Controller`]: everything else — plant, ADC and its seed, sample instants, events,
+/// trace and summary — is what [`simulate_with`] does, step for step, so a controller
+/// that computes what `Controller` computes gives the same run bit for bit.
+///
+/// `ctl` must already hold the scenario's configuration (`Scenario::controller_config`);
+/// the loop sets its mode (`sim.mode`, then any `sim.mode_switch_s`). A failed tick ends
+/// the run with [`SimError::Controller`] naming the period.
+///
+/// ```
+/// use dsa_core::controller::Controller;
+/// use dsa_sim::{simulate_with, simulate_with_controller, RunOptions, Scenario};
+/// let mut s = Scenario::defaults();
+/// s.set("sim.duration_s", "0.05").unwrap();
+/// s.set("sim.analysis_window_s", "0.02").unwrap();
+/// let mut ctl = Controller::new(s.controller_config().unwrap());
+/// let mine = simulate_with_controller(&s, &mut ctl, &RunOptions::default()).unwrap();
+/// let own = simulate_with(&s, &RunOptions::default()).unwrap();
+/// assert_eq!(mine.trace, own.trace);
+/// ```
+pub fn simulate_with_controller<C: TickController>(
+    s: &Scenario,
+    ctl: &mut C,
+    opts: &RunOptions<'_>,
+) -> Result<Run, SimError> {
+    s.check_consistency()?;
     let m = s.plant_model();
     let s0 = s.initial_state();
     match s.fidelity() {
@@ -259,13 +384,21 @@ pub fn simulate_with(s: &Scenario, opts: &RunOptions<'_>) -> Result<Run, SimErro
                 s.get_f64("sim.averaged_step_us") * US,
                 s.get_str("sim.averaged_model") == "ideal",
             );
-            run_loop(s, p, opts)
+            run_loop(s, p, ctl, opts)
         }
         Fidelity::Switching => {
             let p = SwitchingPlant::new(m, s0, s.get_f64("sim.switching_step_us") * US);
-            run_loop(s, p, opts)
+            run_loop(s, p, ctl, opts)
         }
     }
+}
+
+/// PWM periods a scenario runs: `sim.duration_s` over the period, rounded, at least one.
+#[must_use]
+pub fn n_periods(s: &Scenario) -> u64 {
+    (s.get_f64("sim.duration_s") / s.period_s())
+        .round()
+        .max(1.0) as u64
 }
 
 fn mode_name(m: Mode) -> &'static str {
@@ -304,10 +437,11 @@ pub struct LoadTrace {
 }
 
 /// One wing's closed loop, one PWM period per [`WingLoop::step`]: the single-wing run and
-/// each wing of a pair ([`crate::pair`]) use it.
-pub(crate) struct WingLoop<P: Plant> {
+/// each wing of a pair ([`crate::pair`]) use it. The controller is the scenario's own
+/// [`Controller`] (owned) or a caller's [`TickController`] (borrowed).
+pub(crate) struct WingLoop<P: Plant, C: TickController = Controller> {
     pub(crate) plant: P,
-    ctl: Controller,
+    ctl: C,
     cmd: BridgeCommand,
     plan: dsa_core::estimator::SamplePlan,
     adc: Adc,
@@ -342,11 +476,33 @@ pub(crate) struct WingLoop<P: Plant> {
 }
 
 impl<P: Plant> WingLoop<P> {
+    /// The scenario's loop around its own [`Controller`].
     pub(crate) fn new(s: &Scenario, plant: P, record: bool) -> Result<Self, SimError> {
+        let ctl = Controller::new(s.controller_config()?);
+        WingLoop::with_controller(s, plant, ctl, record)
+    }
+
+    /// Period `k`: events, drive, samples, tick.
+    pub(crate) fn step(&mut self, k: u64) {
+        match self.try_step(k) {
+            Ok(()) => {}
+            Err(e) => match e {},
+        }
+    }
+}
+
+impl<P: Plant, C: TickController> WingLoop<P, C> {
+    /// The scenario's loop around `ctl`, which holds the scenario's configuration; puts
+    /// it in the scenario's mode.
+    pub(crate) fn with_controller(
+        s: &Scenario,
+        plant: P,
+        mut ctl: C,
+        record: bool,
+    ) -> Result<Self, SimError> {
         let cfg = s.controller_config()?;
         let period = s.period_s();
-        let duration = s.get_f64("sim.duration_s");
-        let n_periods = (duration / period).round().max(1.0) as u64;
+        let n_periods = n_periods(s);
         let window = s.get_f64("sim.analysis_window_s");
         let win_start = (n_periods as f64 - (window / period).round()).max(0.0) as u64;
         let duty_max = f64::from(cfg.mapper().duty_max);
@@ -358,10 +514,9 @@ impl<P: Plant> WingLoop<P> {
         let at = |t: f64| (t / period).round().max(0.0) as u64;
         let obstacle = s.obstacle().map(|(o, on, off)| (o, at(on), at(off)));
         let switch = s.mode_switch().map(|(t, m)| (at(t), m));
-        let mut ctl = Controller::new(cfg);
         ctl.set_mode(s.mode());
-        let cmd = ctl.last_output().command;
-        let plan = ctl.last_output().next_plan;
+        let first = ctl.last_output();
+        let (cmd, plan) = (first.command, first.next_plan);
         let adc = Adc::new(s.adc_params(), s.get_f64("sim.seed") as u64);
         let clock = FreeRunningClock::new(adc.params());
         let n_win = usize::try_from(n_periods - win_start.min(n_periods)).unwrap_or(0);
@@ -411,8 +566,9 @@ impl<P: Plant> WingLoop<P> {
         })
     }
 
-    /// Period `k`: events, drive, samples, tick.
-    pub(crate) fn step(&mut self, k: u64) {
+    /// Period `k`: events, drive, samples, tick; fails only if the tick does.
+    #[inline]
+    pub(crate) fn try_step(&mut self, k: u64) -> Result<(), C::Error> {
         let period = self.period;
         let t0 = k as f64 * period;
         if let Some((o, on, off)) = self.obstacle {
@@ -490,7 +646,7 @@ impl<P: Plant> WingLoop<P> {
         let out = self.ctl.tick(&TickInput {
             sync_samples: &self.sync_buf,
             supply_v: self.supply as f32,
-        });
+        })?;
         let st = self.plant.mech_state();
         let t_end = t0 + period;
         if out.fault.is_some() {
@@ -535,6 +691,7 @@ impl<P: Plant> WingLoop<P> {
         }
         self.cmd = out.command;
         self.plan = out.next_plan;
+        Ok(())
     }
 
     /// The summary and the run.
@@ -628,13 +785,21 @@ impl<P: Plant> WingLoop<P> {
     }
 }
 
-fn run_loop<P: Plant>(s: &Scenario, plant: P, opts: &RunOptions<'_>) -> Result<Run, SimError> {
-    let mut w = WingLoop::new(s, plant, opts.record)?;
+fn run_loop<P: Plant, C: TickController>(
+    s: &Scenario,
+    plant: P,
+    ctl: &mut C,
+    opts: &RunOptions<'_>,
+) -> Result<Run, SimError> {
+    let mut w = WingLoop::with_controller(s, plant, ctl, opts.record)?;
     let n_periods = w.n_periods;
     let started = Instant::now();
     let progress_every = (n_periods / 100).max(1);
     for k in 0..n_periods {
-        w.step(k);
+        w.try_step(k).map_err(|e| SimError::Controller {
+            period: k,
+            message: e.to_string(),
+        })?;
         if let Some(p) = opts.progress {
             if k % progress_every == 0 {
                 p(k as f64 / n_periods as f64);
