@@ -18,6 +18,7 @@ mod run;
 mod scenario;
 mod studies;
 mod study;
+mod telemetry;
 
 /// The extension module.
 #[pymodule]
@@ -34,6 +35,8 @@ mod _core {
     use crate::studies::{collision_sweep, damage_sweep, inertia_ratio_sweep};
     #[pymodule_export]
     use crate::study::{mu_thresholds, stability, sweep};
+    #[pymodule_export]
+    use crate::telemetry::telemetry_to_mcap;
 
     use super::*;
 

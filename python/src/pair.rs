@@ -5,7 +5,6 @@
 use std::path::PathBuf;
 
 use dsa_sim::pair::{simulate_pair as sim_pair, PairRun as SimPairRun};
-use dsa_sim::sim::RunOptions;
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -161,17 +160,6 @@ pub fn simulate_pair(
     overrides: Option<&Bound<'_, PyDict>>,
     record: bool,
 ) -> PyResult<PairRun> {
-    let s = Scenario::with_overrides(py, &scenario.inner, overrides)?;
-    let run = py
-        .detach(|| {
-            sim_pair(
-                &s,
-                &RunOptions {
-                    record,
-                    progress: None,
-                },
-            )
-        })
-        .py_err(py)?;
+    let run = Scenario::run_detached(py, &scenario.inner, overrides, record, sim_pair)?;
     PairRun::new(py, run)
 }

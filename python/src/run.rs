@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use dsa_sim::sim::{simulate_with, RunOptions};
+use dsa_sim::sim::simulate_with;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -273,17 +273,6 @@ pub fn simulate(
     overrides: Option<&Bound<'_, PyDict>>,
     record: bool,
 ) -> PyResult<Run> {
-    let s = Scenario::with_overrides(py, &scenario.inner, overrides)?;
-    let run = py
-        .detach(|| {
-            simulate_with(
-                &s,
-                &RunOptions {
-                    record,
-                    progress: None,
-                },
-            )
-        })
-        .py_err(py)?;
+    let run = Scenario::run_detached(py, &scenario.inner, overrides, record, simulate_with)?;
     Run::new(py, run)
 }

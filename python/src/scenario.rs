@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 
 use dsa_sim::params::{DefaultValue, Kind, KEYS};
+use dsa_sim::sim::RunOptions;
 use dsa_sim::Scenario as SimScenario;
+use dsa_sim::SimError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
@@ -40,6 +42,28 @@ impl Scenario {
         }
         s.check_consistency().py_err(py)?;
         Ok(s)
+    }
+
+    /// `base` with `overrides` (as [`Scenario::with_overrides`]), then `sim` run on it with
+    /// the GIL released; `record = false` keeps only the summary.
+    pub(crate) fn run_detached<T: Send>(
+        py: Python<'_>,
+        base: &SimScenario,
+        overrides: Option<&Bound<'_, PyDict>>,
+        record: bool,
+        sim: impl FnOnce(&SimScenario, &RunOptions<'_>) -> Result<T, SimError> + Send,
+    ) -> PyResult<T> {
+        let s = Scenario::with_overrides(py, base, overrides)?;
+        py.detach(|| {
+            sim(
+                &s,
+                &RunOptions {
+                    record,
+                    progress: None,
+                },
+            )
+        })
+        .py_err(py)
     }
 }
 

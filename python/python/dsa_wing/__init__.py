@@ -38,6 +38,7 @@ from ._core import (
     UnknownKeyError,
     __version__,
     key_specs,
+    telemetry_to_mcap,
 )
 from ._core import PairRun
 from ._mcap import RecordedRun, read_mcap
@@ -85,5 +86,6 @@ __all__ = [
     "simulate_pair",
     "stability",
     "sweep",
+    "telemetry_to_mcap",
     "threshold_curve",
 ]

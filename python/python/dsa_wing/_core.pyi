@@ -164,3 +164,6 @@ def damage_sweep(
     overrides: Mapping[str, Any] | None = None,
     threads: int | None = None,
 ) -> dict[str, Any]: ...
+def telemetry_to_mcap(
+    capture: str | PathLike[str], out: str | PathLike[str], *, pwm_hz: float = 2000.0
+) -> dict[str, Any]: ...

@@ -81,6 +81,12 @@ class RecordedRun:
     valid: np.ndarray
     bridge_mode: np.ndarray
     fault: np.ndarray
+    # Telemetry logs only (see read_mcap).
+    duty_next: np.ndarray
+    bridge_mode_next: np.ndarray
+    supply_v: np.ndarray
+    controller_mode: np.ndarray
+    period_index: np.ndarray
 
     def arrays(self) -> dict[str, np.ndarray]:
         """All per-period arrays by name."""
@@ -99,9 +105,24 @@ class RecordedRun:
 
     @property
     def period_s(self) -> float:
-        """PWM period (s) from the stored scenario (NaN without one)."""
+        """PWM period (s): from the stored scenario, or from a telemetry capture's
+        ``pwm_hz``; NaN without either."""
         sc = self.scenario
-        return float("nan") if sc is None else 1.0 / float(sc.get("control.pwm_hz"))
+        if sc is not None:
+            return 1.0 / float(sc.get("control.pwm_hz"))
+        cap = self.capture()
+        return float("nan") if cap is None else 1.0 / float(cap["pwm_hz"])
+
+    @property
+    def is_telemetry(self) -> bool:
+        """True for a log converted from firmware telemetry (:func:`telemetry_to_mcap`)."""
+        return "capture" in self.metadata
+
+    def capture(self) -> dict[str, Any] | None:
+        """The link statistics of a telemetry log (what :func:`telemetry_to_mcap`
+        returned), or None for a simulated log."""
+        text = self.metadata.get("capture", {}).get("summary_json")
+        return None if text is None else json.loads(text)
 
     def __len__(self) -> int:
         return int(self.t_ns.size)
@@ -134,9 +155,33 @@ def _period_ends(t_ns: np.ndarray, metadata: dict[str, dict[str, str]]) -> np.nd
     return t_ns / 1e9
 
 
-def read_mcap(path: str | os.PathLike[str]) -> RecordedRun:
-    """Reads a dsa-wing MCAP log (simulated or converted from telemetry) into numpy
-    arrays named as on :class:`~dsa_wing.Run`. Requires the ``mcap`` package."""
+def _choose_wing(per_topic: dict[str, Any], wing: str | None, path: str) -> str:
+    if wing is not None:
+        if not any(k.startswith(f"/{wing}/") for k in per_topic):
+            names = sorted({k.split("/")[1] for k in per_topic if k.count("/") >= 2})
+            raise ValueError(f"{path}: no topics for wing {wing!r}; the log has {names}")
+        return wing
+    for w in (_WING, "left", "right"):
+        if f"/{w}/state" in per_topic or f"/{w}/estimate" in per_topic:
+            return w
+    raise ValueError(f"{path}: no /<wing>/state or /<wing>/estimate channel; not a dsa-wing log")
+
+
+def read_mcap(path: str | os.PathLike[str], wing: str | None = None) -> RecordedRun:
+    """Reads a dsa-wing MCAP log into numpy arrays named as on :class:`~dsa_wing.Run`.
+    Requires the ``mcap`` package.
+
+    ``wing`` picks the topic prefix: ``"wing0"`` (single-wing simulator logs, the default
+    when present), ``"left"`` / ``"right"`` (two-wing simulator logs, and telemetry
+    converted by :func:`telemetry_to_mcap`; default ``"left"``).
+
+    A log converted from firmware telemetry has no true state or current (the board
+    measures neither): its arrays are ``t`` (tick times), ``omega_est``, ``valid``,
+    ``tau_d``, ``v_terminal1``, ``v_terminal2``, ``v_terminal``, ``supply_v``,
+    ``controller_mode``, ``period_index``, ``fault`` (the firmware's bits of the tick), and
+    ``duty_next`` / ``bridge_mode_next``: the command this tick issued for the next period
+    (a simulated run's ``duty[k + 1]``; the log stamps it at the end of that period).
+    """
     try:
         from mcap.reader import make_reader
     except ImportError as e:  # pragma: no cover - depends on the environment
@@ -149,15 +194,18 @@ def read_mcap(path: str | os.PathLike[str]) -> RecordedRun:
         ms.append(msg)
     with open(path, "rb") as f:
         metadata = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    wing = _choose_wing(per_topic, wing, path)
+    if f"/{wing}/state" not in per_topic:
+        return _read_recorded(path, per_topic, metadata, wing)
 
-    state_topic = f"/{_WING}/state"
+    state_topic = f"/{wing}/state"
     if state_topic not in per_topic:
         raise ValueError(f"{path}: no {state_topic} channel; not a dsa-wing log")
     t_ns = np.asarray(per_topic[state_topic][0], dtype=np.int64)
     n = t_ns.size
     arrays: dict[str, np.ndarray] = {"t": _period_ends(t_ns, metadata)}
     for suffix, fld, attr, dtype in _PER_PERIOD:
-        topic = f"/{_WING}/{suffix}"
+        topic = f"/{wing}/{suffix}"
         if topic not in per_topic:
             continue
         ts, ms = per_topic[topic]
@@ -169,7 +217,7 @@ def read_mcap(path: str | os.PathLike[str]) -> RecordedRun:
             arrays[attr] = np.array([_num(m.get(fld)) for m in ms]).astype(dtype)
 
     samples: dict[str, np.ndarray] = {}
-    term = per_topic.get(f"/{_WING}/terminals")
+    term = per_topic.get(f"/{wing}/terminals")
     if term is not None:
         s_ns = np.asarray(term[0], dtype=np.int64)
         samples = {
@@ -191,3 +239,63 @@ def read_mcap(path: str | os.PathLike[str]) -> RecordedRun:
         for v in samples.values():
             v.flags.writeable = False
     return RecordedRun(path, arrays, samples, t_ns, metadata)
+
+
+# Recorded (telemetry) logs: (topic suffix, field, attribute, dtype), on the tick times.
+_RECORDED = (
+    ("estimate", "omega_est_rad_s", "omega_est", np.float64),
+    ("estimate", "valid", "valid", np.bool_),
+    ("dsa", "tau_d", "tau_d", np.float64),
+    ("terminals", "v1_v", "v_terminal1", np.float64),
+    ("terminals", "v2_v", "v_terminal2", np.float64),
+    ("board", "supply_v", "supply_v", np.float64),
+    ("board", "controller_mode", "controller_mode", np.uint8),
+    ("board", "period_index", "period_index", np.uint32),
+)
+# Stamped one period after the tick that issued them.
+_RECORDED_NEXT = (
+    ("drive", "duty", "duty_next", np.float64),
+    ("drive", "bridge_mode", "bridge_mode_next", np.uint8),
+    ("drive", "fault", "fault", np.uint16),
+)
+
+
+def _column(ms: list[dict[str, Any]], fld: str, dtype: Any) -> np.ndarray:
+    a = np.array([_num(m.get(fld)) for m in ms], dtype=np.float64)
+    return a if dtype is np.float64 else a.astype(dtype)
+
+
+def _read_recorded(
+    path: str,
+    per_topic: dict[str, tuple[list[int], list[dict[str, Any]]]],
+    metadata: dict[str, dict[str, str]],
+    wing: str,
+) -> RecordedRun:
+    base = f"/{wing}/estimate"
+    if base not in per_topic:
+        raise ValueError(f"{path}: no {base} channel for wing {wing!r}")
+    t_ns = np.asarray(per_topic[base][0], dtype=np.int64)
+    arrays: dict[str, np.ndarray] = {"t": t_ns / 1e9}
+    for suffix, fld, attr, dtype in _RECORDED:
+        topic = f"/{wing}/{suffix}"
+        if topic not in per_topic:
+            continue
+        ts, ms = per_topic[topic]
+        if not np.array_equal(np.asarray(ts, dtype=np.int64), t_ns):
+            raise ValueError(f"{path}: {topic} is not on the time base of {base}")
+        arrays[attr] = _column(ms, fld, dtype)
+    if "v_terminal1" in arrays and "v_terminal2" in arrays:
+        arrays["v_terminal"] = arrays["v_terminal1"] - arrays["v_terminal2"]
+    cap = json.loads(metadata.get("capture", {}).get("summary_json", "{}"))
+    pwm_hz = float(cap.get("pwm_hz", "nan"))
+    drive = per_topic.get(f"/{wing}/drive")
+    if drive is not None and np.isfinite(pwm_hz):
+        d_ns = np.asarray(drive[0], dtype=np.int64)
+        want = np.round((np.rint(t_ns / 1e9 * pwm_hz) + 1.0) / pwm_hz * 1e9).astype(np.int64)
+        idx = np.clip(np.searchsorted(d_ns, want - 1), 0, max(d_ns.size - 1, 0))
+        ok = d_ns.size > 0 and np.all(np.abs(d_ns[idx] - want) <= 1)
+        if not ok or d_ns.size != t_ns.size:
+            raise ValueError(f"{path}: /{wing}/drive is not one period after {base}")
+        for _suffix, fld, attr, dtype in _RECORDED_NEXT:
+            arrays[attr] = _column([drive[1][i] for i in idx], fld, dtype)
+    return RecordedRun(path, arrays, {}, t_ns, metadata)
