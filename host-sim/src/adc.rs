@@ -153,8 +153,9 @@ impl Adc {
     }
 
     /// The code as an exact small integer in `f64` (no float↔int round trip on the
-    /// per-sample path).
-    #[inline]
+    /// per-sample path). Always inlined: it is called twice per sample, and a call costs
+    /// as much as the arithmetic around the noise draw.
+    #[inline(always)]
     fn code_f64(&mut self, v_terminal: f64) -> f64 {
         let g = self.p.divider_ratio;
         let vr = self.p.divider_reference_v;

@@ -370,16 +370,47 @@ impl LinearAverage {
     }
 }
 
-/// Cubic Hermite interpolation of `y` on `[0, h]` from end values and slopes.
-#[inline]
-fn hermite(y0: f64, dy0: f64, y1: f64, dy1: f64, h: f64, t: f64) -> f64 {
-    let u = t / h;
-    let u2 = u * u;
-    let u3 = u2 * u;
-    (2.0 * u3 - 3.0 * u2 + 1.0) * y0
-        + (u3 - 2.0 * u2 + u) * h * dy0
-        + (-2.0 * u3 + 3.0 * u2) * y1
-        + (u3 - u2) * h * dy1
+/// Cubic Hermite interpolant of `y` on `[0, h]` from the end values and slopes, built once
+/// per step and evaluated at every sample instant of the step. The basis form
+/// `y = (2u³−3u²+1) y₀ + (u³−2u²+u) h y₀' + (−2u³+3u²) y₁ + (u³−u²) h y₁'`, `u = t/h`,
+/// collected in powers of `u` and evaluated by Horner:
+///
+/// ```text
+/// y(u) = y₀ + u (c₁ + u (c₂ + u c₃)),   c₁ = h y₀',
+/// c₂ = 3 (y₁ − y₀) − h (2 y₀' + y₁'),   c₃ = 2 (y₀ − y₁) + h (y₀' + y₁')
+/// ```
+///
+/// (one multiply by `1/h` and three multiply–adds per sample instead of a division and
+/// the four basis polynomials).
+#[derive(Clone, Copy, Debug)]
+struct Hermite {
+    y0: f64,
+    c1: f64,
+    c2: f64,
+    c3: f64,
+    h: f64,
+    inv_h: f64,
+}
+
+impl Hermite {
+    #[inline]
+    fn new(y0: f64, dy0: f64, y1: f64, dy1: f64, h: f64) -> Hermite {
+        Hermite {
+            y0,
+            c1: h * dy0,
+            c2: 3.0 * (y1 - y0) - h * (2.0 * dy0 + dy1),
+            c3: 2.0 * (y0 - y1) + h * (dy0 + dy1),
+            h,
+            inv_h: 1.0 / h,
+        }
+    }
+
+    /// `y` at `t` from the step start (clamped to `[0, h]`).
+    #[inline]
+    fn at(&self, t: f64) -> f64 {
+        let u = t.clamp(0.0, self.h) * self.inv_h;
+        self.y0 + u * (self.c1 + u * (self.c2 + u * self.c3))
+    }
 }
 
 impl Plant for AveragedPlant {
@@ -391,7 +422,7 @@ impl Plant for AveragedPlant {
         readings: &mut Vec<TerminalReading>,
     ) -> PeriodResult {
         readings.clear();
-        let m = self.m;
+        let m = &self.m;
         let kt = m.motor.kt;
         // Substeps: one per period normally, ≤ 25 µs near the stop (stiff contact).
         let h_max = if m.mech.near_stop(self.s, 0.15) {
@@ -399,16 +430,23 @@ impl Plant for AveragedPlant {
         } else {
             self.step
         };
-        let n = (period / h_max).ceil().max(1.0) as usize;
+        // `ceil` is a libm call on baseline x86-64: skipped in the usual one-step case
+        // (same `n`).
+        let n = if h_max >= period {
+            1
+        } else {
+            (period / h_max).ceil().max(1.0) as usize
+        };
         let h = period / n as f64;
         let mut next_sample = 0;
         let mut charge = 0.0;
-        let avg = LinearAverage::new(&m, cmd, self.s.omega, period, self.ideal);
+        let avg = LinearAverage::new(m, cmd, self.s.omega, period, self.ideal);
         for k in 0..n {
             let t0 = k as f64 * h;
             let s0 = self.s;
-            let a0 = m.mech.accel(s0, kt * avg.current(s0.omega));
-            m.mech
+            // φ'' at the step start comes with RK4's first stage.
+            let a0 = m
+                .mech
                 .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, w| {
                     kt * avg.current(w)
                 });
@@ -422,9 +460,10 @@ impl Plant for AveragedPlant {
             self.ledger.elec.copper += (avg.copper + avg.copper_slope * w_mean) * frac;
             if next_sample < offsets.len() {
                 let a1 = m.mech.accel(self.s, kt * avg.current(self.s.omega));
+                let omega_at = Hermite::new(s0.omega, a0, self.s.omega, a1, h);
                 while next_sample < offsets.len() && offsets[next_sample] < t0 + h + 1e-15 {
                     let off = offsets[next_sample];
-                    let w = hermite(s0.omega, a0, self.s.omega, a1, h, (off - t0).clamp(0.0, h));
+                    let w = omega_at.at(off - t0);
                     let emf = m.motor.ke * w;
                     let top = match cmd.bridge_at(off, period) {
                         BridgeState::Coast => Topology::Float,
@@ -602,16 +641,17 @@ impl SwitchingPlant {
             };
             let h = (period - t).min(h_max);
             let s0 = self.s;
-            let a0 = m.mech.accel(s0, 0.0);
-            m.mech
+            let a0 = m
+                .mech
                 .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, _| 0.0);
             let a1 = m.mech.accel(self.s, 0.0);
+            let omega_at = Hermite::new(s0.omega, a0, self.s.omega, a1, h);
             while let Some(&o) = offsets.get(k) {
                 let o = o.clamp(0.0, period);
                 if o > t + h + 1e-15 {
                     break;
                 }
-                let w = hermite(s0.omega, a0, self.s.omega, a1, h, (o - t).clamp(0.0, h));
+                let w = omega_at.at(o - t);
                 let emf = m.motor.ke * w;
                 let (v1, v2) = terminal_voltages(
                     if emf.abs() > clamp {
@@ -816,6 +856,27 @@ mod tests {
                 }
             }
         }
+    }
+
+    // The Horner-form Hermite interpolant reproduces a cubic (end values and slopes of
+    // y = 1 + 2t − 3t² + 5t³ on [0, h]) and its ends.
+    #[test]
+    fn hermite_reproduces_a_cubic() {
+        let y = |t: f64| 1.0 + 2.0 * t - 3.0 * t * t + 5.0 * t * t * t;
+        let dy = |t: f64| 2.0 - 6.0 * t + 15.0 * t * t;
+        let h = 0.7;
+        let p = Hermite::new(y(0.0), dy(0.0), y(h), dy(h), h);
+        for k in 0..=20 {
+            let t = h * f64::from(k) / 20.0;
+            assert!(
+                (p.at(t) - y(t)).abs() < 1e-13,
+                "{t}: {} vs {}",
+                p.at(t),
+                y(t)
+            );
+        }
+        assert_eq!(p.at(-1.0), y(0.0));
+        assert!((p.at(2.0) - y(h)).abs() < 1e-13);
     }
 
     // Coast after drive: samples in the diode clamp read the clamp, later ones float at

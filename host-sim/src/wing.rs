@@ -211,8 +211,32 @@ impl Mechanics {
         s.phi.abs() > self.stop_angle - margin || self.load.near_contact(s.phi, margin)
     }
 
+    /// One RK4 stage: `([φ', φ''], powers)` at `(t, φ, ω)`, the powers being
+    /// `[τ_m ω, viscous, aero, Coulomb, stop damping, τ_load ω, τ_load]`. Always inlined
+    /// into [`Self::rk4_step`] (four calls per step; a call costs as much as the stage).
+    #[inline(always)]
+    fn stage<F: Fn(f64, f64) -> f64>(
+        &self,
+        torque: &F,
+        inv_i: f64,
+        t: f64,
+        phi: f64,
+        omega: f64,
+    ) -> ([f64; 2], [f64; 7]) {
+        let tau = torque(t, omega);
+        let (passive, p, l) = self.passive_loaded(phi, omega);
+        (
+            [omega, (tau - passive) * inv_i],
+            [tau * omega, p[0], p[1], p[2], p[3], l * omega, l],
+        )
+    }
+
     /// One RK4 step of length `h`. `torque(t, omega)` is the motor torque at time `t` in
     /// `[0, h]` from the step start, for a stage velocity `omega`.
+    ///
+    /// Returns the acceleration at the step start (the first stage's `φ''`, what
+    /// [`Self::accel`] gives for `torque(0, ω₀)` up to rounding), so that callers
+    /// interpolating inside the step need not evaluate it again.
     #[inline]
     pub fn rk4_step<F: Fn(f64, f64) -> f64>(
         &self,
@@ -220,16 +244,9 @@ impl Mechanics {
         e: &mut MechEnergy,
         h: f64,
         torque: F,
-    ) {
+    ) -> f64 {
         let inv_i = 1.0 / self.inertia;
-        let f = |t: f64, phi: f64, omega: f64| -> ([f64; 2], [f64; 7]) {
-            let tau = torque(t, omega);
-            let (passive, p, l) = self.passive_loaded(phi, omega);
-            (
-                [omega, (tau - passive) * inv_i],
-                [tau * omega, p[0], p[1], p[2], p[3], l * omega, l],
-            )
-        };
+        let f = |t: f64, phi: f64, omega: f64| self.stage(&torque, inv_i, t, phi, omega);
         let (k1, p1) = f(0.0, s.phi, s.omega);
         let (k2, p2) = f(0.5 * h, s.phi + 0.5 * h * k1[0], s.omega + 0.5 * h * k1[1]);
         let (k3, p3) = f(0.5 * h, s.phi + 0.5 * h * k2[0], s.omega + 0.5 * h * k2[1]);
@@ -247,6 +264,7 @@ impl Mechanics {
             e.load += q(5);
             e.load_impulse += q(6);
         }
+        k1[1]
     }
 }
 
