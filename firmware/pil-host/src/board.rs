@@ -1,4 +1,6 @@
-//! The firmware in QEMU as the controller side of the closed loop.
+//! The firmware in QEMU as the controller side of host-sim's closed loop: [`QemuBoard`]
+//! is a [`dsa_sim::TickController`], so `dsa_sim::simulate_with_controller` runs the
+//! scenario's plant around it exactly as `dsa_sim::simulate` runs it around dsa-core.
 //!
 //! `QemuBoard::start` makes the two named pipes, starts `qemu-system-arm` on the QEMU
 //! board image in PIL mode (`-icount shift=0`, semihosting), opens the pipes in the order
@@ -14,18 +16,18 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use dsa_core::controller::{ControllerConfig, Mode};
-use dsa_core::estimator::{SamplePlan, TerminalSample, SYNC_MAX_SAMPLES};
+use dsa_core::controller::{ControllerConfig, Fault, Mode, TickInput, TickOutput};
+use dsa_core::estimator::{SamplePlan, TerminalSample};
 use dsa_core::mapper::BridgeCommand;
 use dsa_firmware::control::commands::{self, CommandLog, Outcome};
 use dsa_firmware::control::{boot_wing, wing::telemetry_mode};
 use dsa_firmware::pil::{self, Ready, Reply, Setup};
-use dsa_firmware::stimulus::StimulusRecord;
+use dsa_sim::TickController;
 use dsa_telemetry::{
     encode_into, Command as TmCommand, CommandKind, Decoder, Frame, WingMask, MAX_FRAME_LEN,
 };
 
-use crate::closed_loop::{ControlSide, Tick};
+use crate::recorder::stimulus_record;
 
 /// How to start QEMU.
 #[derive(Clone, Debug)]
@@ -125,6 +127,12 @@ pub struct QemuBoard {
     /// SysTick counts of every tick's control-path call.
     pub tick_counts: Vec<u32>,
     period: u32,
+    /// The mode the setup commands put the board in; it has no command channel after.
+    mode: Mode,
+    /// The output in force: the ready message's first command and plan, then each reply.
+    last: TickOutput,
+    /// A request the board cannot follow, reported by the next tick.
+    unsupported: Option<String>,
 }
 
 impl QemuBoard {
@@ -221,6 +229,9 @@ impl QemuBoard {
             },
             tick_counts: Vec::with_capacity(n_periods as usize),
             period: 0,
+            mode,
+            last: TickOutput::default(),
+            unsupported: None,
         };
         let setup = Setup {
             pwm_hz: cfg.pwm_hz() as u32,
@@ -240,6 +251,11 @@ impl QemuBoard {
                 board.ready.accepted, board.ready.rejected
             ));
         }
+        board.last = TickOutput {
+            command: board.ready.command,
+            next_plan: board.ready.plan,
+            ..TickOutput::default()
+        };
         Ok(board)
     }
 
@@ -285,18 +301,42 @@ impl Drop for QemuBoard {
     }
 }
 
-impl ControlSide for QemuBoard {
-    fn start(&mut self) -> Result<(BridgeCommand, SamplePlan), String> {
-        Ok((self.ready.command, self.ready.plan))
+/// One exchange per tick: the period's samples and supply down as a `StimulusRecord`, the
+/// board's `Reply` up. The output's `command` is the board's (after its fault logic: what
+/// its timer applies next), `fault` dsa-core's fault of the tick on the board.
+impl TickController for QemuBoard {
+    type Error = String;
+
+    /// The board runs the mode its setup commands set; a different one (a mid-run
+    /// `sim.mode_switch_s`) fails the next tick.
+    fn set_mode(&mut self, mode: Mode) {
+        if mode != self.mode {
+            self.unsupported = Some(format!(
+                "mode {mode:?} requested, the board runs {:?}: PIL sends commands only at \
+                 setup",
+                self.mode
+            ));
+        }
     }
 
-    fn tick(&mut self, samples: &[TerminalSample], supply_v: f32) -> Result<Tick, String> {
-        let mut r = StimulusRecord {
-            supply_v,
-            count: samples.len() as u8,
-            samples: [TerminalSample { v1: 0.0, v2: 0.0 }; SYNC_MAX_SAMPLES],
-        };
-        r.samples[..samples.len()].copy_from_slice(samples);
+    /// The firmware samples synchronously; a free-running sample fails the next tick.
+    fn on_adc_sample(&mut self, _sample: TerminalSample) {
+        self.unsupported = Some(
+            "free-running sample: the firmware samples synchronously (set \
+             estimator.method = \"synchronized\")"
+                .into(),
+        );
+    }
+
+    fn last_output(&self) -> TickOutput {
+        self.last
+    }
+
+    fn tick(&mut self, input: &TickInput<'_>) -> Result<TickOutput, String> {
+        if let Some(e) = self.unsupported.take() {
+            return Err(e);
+        }
+        let r = stimulus_record(input)?;
         self.send(&r.to_bytes())?;
         let mut b = [0u8; pil::REPLY_LEN];
         self.recv(&mut b)?;
@@ -310,17 +350,35 @@ impl ControlSide for QemuBoard {
         self.period += 1;
         self.tick_counts.push(rep.tick_counts);
         let (duty, tau_d, u, omega_est, omega_valid) = rep.tick_fields();
-        Ok(Tick {
+        self.last = TickOutput {
             command: rep.command().ok_or("unknown command code in reply")?,
-            plan: rep.plan().ok_or("bad plan in reply")?,
             duty,
             tau_d,
             u,
             omega_est,
             omega_valid,
-            fault_bit: rep.core_fault as u16,
-        })
+            next_plan: rep.plan().ok_or("bad plan in reply")?,
+            fault: core_fault(rep.core_fault)?,
+        };
+        Ok(self.last)
     }
+}
+
+/// dsa-core's fault from its bit (`Fault::bit`) in a reply.
+fn core_fault(bits: u32) -> Result<Option<Fault>, String> {
+    if bits == 0 {
+        return Ok(None);
+    }
+    [
+        Fault::NonFiniteSample,
+        Fault::SupplyOutOfRange,
+        Fault::EstimateLost,
+        Fault::NonFiniteOutput,
+    ]
+    .into_iter()
+    .find(|f| u32::from(f.bit()) == bits)
+    .map(Some)
+    .ok_or_else(|| format!("unknown dsa-core fault bits {bits:#x} in reply"))
 }
 
 fn absolute(p: &Path) -> Result<PathBuf, String> {

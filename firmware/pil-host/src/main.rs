@@ -10,18 +10,21 @@
 //! `record` runs host-sim's closed loop of a scenario (the nominal one by default) and
 //! writes, per period, exactly what it fed to its `Controller` — the synchronised terminal
 //! samples (`f32` volts from its ADC model) and the supply — as the QEMU replay's stimulus
-//! (`dsa_firmware::stimulus`). It checks that its loop reproduces `dsa_sim::simulate` bit
-//! for bit, so the recording is host-sim's run and not an imitation of it.
+//! (`dsa_firmware::stimulus`). The loop is host-sim's own
+//! (`dsa_sim::simulate_with_controller`) around dsa-core's `Controller` wrapped in a
+//! [`recorder::Recorder`]; it checks that the run equals `dsa_sim::simulate` bit for bit,
+//! so the recording is host-sim's run.
 //!
 //! `pil` closes host-sim's plant around the firmware's control path running in QEMU
-//! (`dsa_firmware::pil`), one exchange per control tick, and requires the run to equal
+//! (`dsa_firmware::pil`, [`board::QemuBoard`] as the loop's controller), one exchange per
+//! control tick, and requires the run to equal
 //! `dsa_sim::simulate` of the same scenario in every field of every period: duty, τ_D,
 //! μτ_D, ω̂ and its validity, fault, bridge mode, and the plant's trajectory (φ, φ',
 //! currents, terminal readings).
 
 mod board;
-mod closed_loop;
 mod compare;
+mod recorder;
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -29,14 +32,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use dsa_core::controller::Mode;
+use dsa_core::controller::{Controller, Mode};
+use dsa_core::estimator::EstimatorConfig;
 use dsa_firmware::control::default_config;
-use dsa_firmware::stimulus::{StimulusHeader, StimulusRecord};
-use dsa_sim::{simulate, Scenario, Trace};
+use dsa_firmware::stimulus::StimulusHeader;
+use dsa_sim::sim::n_periods;
+use dsa_sim::{simulate, simulate_with_controller, RunOptions, Scenario, TickController, Trace};
 
 use board::{QemuBoard, QemuOptions};
-use closed_loop::LocalCore;
 use compare::{compare, Comparison};
+use recorder::Recorder;
 
 #[derive(Parser)]
 #[command(name = "dsa-pil", about = "Firmware PIL run and recorded stimulus")]
@@ -170,6 +175,38 @@ fn reference(s: &Scenario) -> Result<(Trace, f64), String> {
     Ok((run.trace, t.elapsed().as_secs_f64()))
 }
 
+/// host-sim's closed loop of `s` around `ctl`, with the per-period trace.
+fn closed_loop<C: TickController>(s: &Scenario, ctl: &mut C) -> Result<Trace, String> {
+    let opts = RunOptions {
+        record: true,
+        progress: None,
+    };
+    let run = simulate_with_controller(s, ctl, &opts).map_err(|e| e.to_string())?;
+    Ok(run.trace)
+}
+
+/// Driving periods (forward or reverse) and the largest |φ| of the late half (°).
+fn driving_and_amplitude(t: &Trace) -> (usize, f64) {
+    let driving = t.bridge_mode.iter().filter(|&&m| m == 1 || m == 2).count();
+    let amp = t
+        .phi
+        .iter()
+        .skip(t.phi.len() / 2)
+        .fold(0.0f64, |m, p| m.max(p.abs()))
+        .to_degrees();
+    (driving, amp)
+}
+
+/// The firmware samples synchronously (PIL link and stimulus format alike).
+fn check_synchronized(s: &Scenario) -> Result<(), String> {
+    let cfg = s.controller_config().map_err(|e| e.to_string())?;
+    if matches!(cfg.estimator(), EstimatorConfig::Synchronized(_)) {
+        Ok(())
+    } else {
+        Err("the firmware samples synchronously: set estimator.method = \"synchronized\"".into())
+    }
+}
+
 fn record(a: &ScenarioArgs, out: &PathBuf) -> Result<(), String> {
     let s = scenario(a)?;
     let cfg = s.controller_config().map_err(|e| e.to_string())?;
@@ -182,9 +219,11 @@ fn record(a: &ScenarioArgs, out: &PathBuf) -> Result<(), String> {
                 .into(),
         );
     }
+    check_synchronized(&s)?;
     let (reference, _) = reference(&s)?;
-    let mut recs: Vec<StimulusRecord> = Vec::new();
-    let trace = closed_loop::run(&s, &mut LocalCore::new(&s)?, Some(&mut recs))?;
+    let mut rec = Recorder::new(Controller::new(cfg));
+    let trace = closed_loop(&s, &mut rec)?;
+    let recs = rec.records;
     check_identical(
         "recording loop vs dsa_sim::simulate",
         &compare(&reference, &trace),
@@ -200,17 +239,7 @@ fn record(a: &ScenarioArgs, out: &PathBuf) -> Result<(), String> {
         samples += usize::from(r.count);
     }
     std::fs::write(out, &bytes).map_err(|e| format!("{}: {e}", out.display()))?;
-    let driving = trace
-        .bridge_mode
-        .iter()
-        .filter(|&&m| m == 1 || m == 2)
-        .count();
-    let amp = trace
-        .phi
-        .iter()
-        .skip(trace.phi.len() / 2)
-        .fold(0.0f64, |m, p| m.max(p.abs()))
-        .to_degrees();
+    let (driving, amp) = driving_and_amplitude(&trace);
     println!(
         "dsa-pil record: {}: {} periods, {samples} synchronised samples, {driving} driving \
          periods, late half amplitude {amp:.1} deg; the loop equals dsa_sim::simulate bit for \
@@ -225,7 +254,8 @@ fn record(a: &ScenarioArgs, out: &PathBuf) -> Result<(), String> {
 fn pil(a: &ScenarioArgs, q: &QemuOptions, csv: Option<&std::path::Path>) -> Result<(), String> {
     let s = scenario(a)?;
     let cfg = s.controller_config().map_err(|e| e.to_string())?;
-    let n = closed_loop::n_periods(&s);
+    check_synchronized(&s)?;
+    let n = n_periods(&s);
     let (reference, host_wall) = reference(&s)?;
 
     let started = Instant::now();
@@ -249,7 +279,7 @@ fn pil(a: &ScenarioArgs, q: &QemuOptions, csv: Option<&std::path::Path>) -> Resu
         return Err(msg);
     }
     let loop_start = Instant::now();
-    let trace = match closed_loop::run(&s, &mut board, None) {
+    let trace = match closed_loop(&s, &mut board) {
         Ok(t) => t,
         Err(e) => {
             drop(board); // stops QEMU
@@ -268,17 +298,7 @@ fn pil(a: &ScenarioArgs, q: &QemuOptions, csv: Option<&std::path::Path>) -> Resu
     if let Some(p) = csv {
         write_csv(p, &trace, &instr)?;
     }
-    let driving = trace
-        .bridge_mode
-        .iter()
-        .filter(|&&m| m == 1 || m == 2)
-        .count();
-    let amp = trace
-        .phi
-        .iter()
-        .skip(trace.phi.len() / 2)
-        .fold(0.0f64, |m, p| m.max(p.abs()))
-        .to_degrees();
+    let (driving, amp) = driving_and_amplitude(&trace);
     println!(
         "dsa-pil: {}: host-sim reference {:.3} s wall; PIL (QEMU mps2-an386, -icount shift=0) \
          {:.3} s wall ({:.3} s start-up, {:.1} us per period exchanged)",
