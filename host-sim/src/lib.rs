@@ -27,6 +27,7 @@
 pub mod adc;
 pub mod analysis;
 pub mod calibrate;
+pub mod cli;
 pub mod collision;
 pub mod contact;
 pub mod coupling;

@@ -22,14 +22,15 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use dsa_sim::calibrate::{calibrate, CalibrationOptions};
+use dsa_sim::cli::ScenarioArgs;
 use dsa_sim::params::{DefaultValue, KEYS};
 use dsa_sim::sim::{simulate_with, RunOptions, Summary};
 use dsa_sim::sweep::{sweep, Range, SweepPoint, SweepSpec};
-use dsa_sim::{stability, write_mcap, Scenario, SimError};
+use dsa_sim::{stability, write_mcap, SimError};
 
 #[derive(Parser)]
 #[command(
@@ -40,24 +41,6 @@ use dsa_sim::{stability, write_mcap, Scenario, SimError};
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
-}
-
-#[derive(Args, Clone)]
-struct ScenarioArgs {
-    /// Scenario TOML (keys `section.name_unit`; every key optional over the default robot).
-    scenario: Option<PathBuf>,
-    /// Override a key, e.g. `--set dsa.mu=100` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// Plant fidelity (same as `--set sim.fidelity=...`).
-    #[arg(long, value_parser = ["averaged", "switching"])]
-    fidelity: Option<String>,
-    /// Simulated time in seconds (same as `--set sim.duration_s=...`).
-    #[arg(long = "duration-s")]
-    duration_s: Option<f64>,
-    /// Seed of the ADC noise (same as `--set sim.seed=...`).
-    #[arg(long)]
-    seed: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -179,35 +162,6 @@ enum Cmd {
     Keys,
 }
 
-fn load(a: &ScenarioArgs) -> Result<Scenario, SimError> {
-    let mut s = match &a.scenario {
-        Some(p) => Scenario::from_toml_file(p)?,
-        None => Scenario::defaults(),
-    };
-    for kv in &a.set {
-        let Some((k, v)) = kv.split_once('=') else {
-            return Err(SimError::invalid("--set", kv, "must be KEY=VALUE"));
-        };
-        s.set(k.trim(), v)?;
-    }
-    if let Some(f) = &a.fidelity {
-        s.set("sim.fidelity", f)?;
-    }
-    if let Some(d) = a.duration_s {
-        s.set_f64("sim.duration_s", d)?;
-        // Keep the analysis window inside a shortened run.
-        let w = s.get_f64("sim.analysis_window_s");
-        if w > d {
-            s.set_f64("sim.analysis_window_s", d * 0.5)?;
-        }
-    }
-    if let Some(seed) = a.seed {
-        s.set_f64("sim.seed", seed as f64)?;
-    }
-    s.check_consistency()?;
-    Ok(s)
-}
-
 fn bar(len: u64, quiet: bool, what: &str) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
@@ -285,7 +239,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             json,
             quiet,
         } => {
-            let sc = load(&s)?;
+            let sc = s.load()?;
             let pb = bar(1000, quiet || json, "simulating");
             let cb = |f: f64| pb.set_position((f * 1000.0) as u64);
             let runres = simulate_with(
@@ -324,7 +278,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             out,
             quiet,
         } => {
-            let base = load(&s)?;
+            let base = s.load()?;
             let spec = SweepSpec {
                 base,
                 mu: Range::parse("--mu", &mu)?,
@@ -361,7 +315,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             );
         }
         Cmd::Stability { s, json } => {
-            let sc = load(&s)?;
+            let sc = s.load()?;
             let r = stability(&sc)?;
             if json {
                 println!(
@@ -424,7 +378,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             out,
             json,
         } => {
-            let sc = load(&s)?;
+            let sc = s.load()?;
             let fit = calibrate(&sc, &CalibrationOptions { points })?;
             if let Some(path) = &out {
                 let tmp = path.with_extension("partial");
@@ -450,7 +404,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             }
         }
         Cmd::Collisions { s, angles_deg, out } => {
-            let base = load(&s)?;
+            let base = s.load()?;
             let sw = dsa_sim::collision::collision_sweep(&base, &angles_deg)?;
             let tmp = out.with_extension("csv.partial");
             std::fs::write(&tmp, sw.to_csv())
@@ -466,7 +420,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             print!("{}", sw.to_csv());
         }
         Cmd::Pair { s, out, json } => {
-            let sc = load(&s)?;
+            let sc = s.load()?;
             let r = dsa_sim::pair::simulate_pair(
                 &sc,
                 &RunOptions {
@@ -506,7 +460,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             }
         }
         Cmd::InertiaRatio { s, ratios, out } => {
-            let base = load(&s)?;
+            let base = s.load()?;
             let pts = dsa_sim::inertia_ratio::inertia_ratio_sweep(&base, &ratios)?;
             let text = dsa_sim::inertia_ratio::to_csv(&pts);
             let tmp = out.with_extension("csv.partial");
@@ -519,7 +473,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             print!("{text}");
         }
         Cmd::Damage { s, cuts, out } => {
-            let base = load(&s)?;
+            let base = s.load()?;
             let st = dsa_sim::damage::wing_damage(&base, &cuts)?;
             let text = st.to_csv();
             let tmp = out.with_extension("csv.partial");

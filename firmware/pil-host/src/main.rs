@@ -3,9 +3,12 @@
 //!
 //! ```text
 //! dsa-pil record --out STIMULUS [SCENARIO] [--set key=value]... [--fidelity F] [--duration-s T]
+//!                [--seed N]
 //! dsa-pil pil --kernel QEMU_ELF --dir RUN_DIR [--qemu qemu-system-arm] [--csv FILE]
-//!             [SCENARIO] [--set key=value]... [--fidelity F] [--duration-s T]
+//!             [SCENARIO] [--set key=value]... [--fidelity F] [--duration-s T] [--seed N]
 //! ```
+//!
+//! The scenario options are `dsa-sim`'s own (`dsa_sim::cli::ScenarioArgs`).
 //!
 //! `record` runs host-sim's closed loop of a scenario (the nominal one by default) and
 //! writes, per period, exactly what it fed to its `Controller` — the synchronised terminal
@@ -31,11 +34,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 use dsa_core::controller::{Controller, Mode};
 use dsa_core::estimator::EstimatorConfig;
 use dsa_firmware::control::default_config;
 use dsa_firmware::stimulus::StimulusHeader;
+use dsa_sim::cli::ScenarioArgs;
 use dsa_sim::sim::n_periods;
 use dsa_sim::{simulate, simulate_with_controller, RunOptions, Scenario, TickController, Trace};
 
@@ -48,21 +52,6 @@ use recorder::Recorder;
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
-}
-
-#[derive(Args, Clone)]
-struct ScenarioArgs {
-    /// Scenario TOML (host-sim keys); the nominal scenario when absent.
-    scenario: Option<PathBuf>,
-    /// Override a key, e.g. `--set dsa.mu=100` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// Plant fidelity (`--set sim.fidelity=...`).
-    #[arg(long, value_parser = ["averaged", "switching"])]
-    fidelity: Option<String>,
-    /// Simulated time in seconds (`--set sim.duration_s=...`).
-    #[arg(long = "duration-s")]
-    duration_s: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -115,28 +104,7 @@ fn main() -> ExitCode {
 }
 
 fn scenario(a: &ScenarioArgs) -> Result<Scenario, String> {
-    let mut s = match &a.scenario {
-        Some(p) => Scenario::from_toml_file(p).map_err(|e| e.to_string())?,
-        None => Scenario::defaults(),
-    };
-    if let Some(f) = &a.fidelity {
-        s.set("sim.fidelity", f).map_err(|e| e.to_string())?;
-    }
-    if let Some(d) = a.duration_s {
-        s.set_f64("sim.duration_s", d).map_err(|e| e.to_string())?;
-        // The analysis window only feeds host-sim's summary; keep it inside the run.
-        let w = s.get_f64("sim.analysis_window_s").min(d);
-        s.set_f64("sim.analysis_window_s", w)
-            .map_err(|e| e.to_string())?;
-    }
-    for kv in &a.set {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
-        s.set(k.trim(), v.trim()).map_err(|e| e.to_string())?;
-    }
-    s.check_consistency().map_err(|e| e.to_string())?;
-    Ok(s)
+    a.load().map_err(|e| e.to_string())
 }
 
 fn describe(s: &Scenario) -> String {

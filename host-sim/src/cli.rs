@@ -1,0 +1,78 @@
+//! The scenario options every command-line tool on the simulator takes (`dsa-sim`'s
+//! subcommands, the firmware's `dsa-pil`): a scenario file, `--set key=value` overrides
+//! and the common shortcuts, flattened into a clap command with `#[command(flatten)]`.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::error::SimError;
+use crate::scenario::Scenario;
+
+/// A scenario from the command line: the file (or the default robot), then `--set`,
+/// then the shortcuts.
+///
+/// ```
+/// use clap::Parser;
+/// use dsa_sim::cli::ScenarioArgs;
+///
+/// #[derive(Parser)]
+/// struct Cli {
+///     #[command(flatten)]
+///     s: ScenarioArgs,
+/// }
+/// let cli = Cli::parse_from(["tool", "--set", "dsa.mu=100", "--duration-s", "0.5"]);
+/// let s = cli.s.load().unwrap();
+/// assert_eq!(s.get_f64("dsa.mu"), 100.0);
+/// assert!(s.get_f64("sim.analysis_window_s") <= 0.5);
+/// ```
+#[derive(Args, Clone, Debug, Default)]
+pub struct ScenarioArgs {
+    /// Scenario TOML (keys `section.name_unit`; every key optional over the default robot).
+    pub scenario: Option<PathBuf>,
+    /// Override a key, e.g. `--set dsa.mu=100` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Plant fidelity (same as `--set sim.fidelity=...`).
+    #[arg(long, value_parser = ["averaged", "switching"])]
+    pub fidelity: Option<String>,
+    /// Simulated time in seconds (same as `--set sim.duration_s=...`).
+    #[arg(long = "duration-s")]
+    pub duration_s: Option<f64>,
+    /// Seed of the ADC noise (same as `--set sim.seed=...`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl ScenarioArgs {
+    /// The scenario these options describe, checked for consistency. A `--duration-s`
+    /// shorter than the analysis window halves the window into the run.
+    pub fn load(&self) -> Result<Scenario, SimError> {
+        let mut s = match &self.scenario {
+            Some(p) => Scenario::from_toml_file(p)?,
+            None => Scenario::defaults(),
+        };
+        for kv in &self.set {
+            let Some((k, v)) = kv.split_once('=') else {
+                return Err(SimError::invalid("--set", kv, "must be KEY=VALUE"));
+            };
+            s.set(k.trim(), v)?;
+        }
+        if let Some(f) = &self.fidelity {
+            s.set("sim.fidelity", f)?;
+        }
+        if let Some(d) = self.duration_s {
+            s.set_f64("sim.duration_s", d)?;
+            // Keep the analysis window inside a shortened run.
+            let w = s.get_f64("sim.analysis_window_s");
+            if w > d {
+                s.set_f64("sim.analysis_window_s", d * 0.5)?;
+            }
+        }
+        if let Some(seed) = self.seed {
+            s.set_f64("sim.seed", seed as f64)?;
+        }
+        s.check_consistency()?;
+        Ok(s)
+    }
+}
