@@ -7,6 +7,22 @@ use super::wing::{bridge_mode, command_code, telemetry_mode, PeriodOutput};
 use crate::stimulus::OutputRecord;
 use dsa_core::controller::Mode;
 
+/// Telemetry reports every n-th period of each wing: a [`telemetry_sample`] is sent for
+/// period `p` when `p` is a multiple of this (2: at 2 kHz and two wings, 2 000 `Sample`
+/// frames/s · 42 bytes = 84 kB/s, 42 % of the 2 Mbaud link). The STM32G431 binary and the
+/// QEMU board's replay both use it, and the host check of the replay's telemetry expects it.
+pub const TELEMETRY_DECIMATION: u32 = 2;
+
+/// Whether period `period` of a wing is reported in telemetry ([`TELEMETRY_DECIMATION`]).
+///
+/// ```
+/// use dsa_firmware::control::report::is_reported;
+/// assert!(is_reported(0) && !is_reported(1) && is_reported(2));
+/// ```
+pub const fn is_reported(period: u32) -> bool {
+    period.is_multiple_of(TELEMETRY_DECIMATION)
+}
+
 /// The telemetry sample of one period. `terminals` is the last synchronised sample of the
 /// period (or the last one seen), reported as measured.
 pub fn telemetry_sample(

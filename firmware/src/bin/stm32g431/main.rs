@@ -46,9 +46,6 @@ const PWM_HZ: u32 = 2_000;
 /// Mode after a normal power-up: the robot is untethered, so it starts flapping (the
 /// controller's dSA law self-excites from the first back-EMF).
 const BOOT_MODE: Mode = Mode::Async;
-/// Send every n-th period's sample of each wing (2 kHz · 2 wings / 2 · 28 bytes ≈ 56 kB/s,
-/// 28 % of the 2 Mbaud link).
-const TELEMETRY_DECIMATION: u32 = 2;
 /// Watchdog reload: LSI 32 kHz / 4 = 8 kHz, 80 counts = 10 ms (20 PWM periods at 2 kHz).
 const WATCHDOG_RELOAD: u16 = 80;
 /// Counter ticks kept between "now" and the next ADC trigger when re-arming CC4 (≈ 1 µs).
@@ -243,7 +240,7 @@ impl Shared {
         if overrun {
             faults.insert(FaultFlags::TELEMETRY_OVERRUN);
         }
-        let sample = rt.period.is_multiple_of(TELEMETRY_DECIMATION).then(|| {
+        let sample = report::is_reported(rt.period).then(|| {
             let mut s = report::telemetry_sample(
                 if w == 0 { WingId::Left } else { WingId::Right },
                 rt.period,
