@@ -7,7 +7,11 @@
 //!   control path — the same `control::Wing::period` the STM32G431's ADC interrupt calls —
 //!   on the real instruction set, writes one output record per period and reports
 //!   instructions per control tick. Files (relative to QEMU's working directory): reads
-//!   `stimulus.bin`, writes `qemu-out.bin` (formats in `dsa_firmware::stimulus`).
+//!   `stimulus.bin`, writes `qemu-out.bin` (formats in `dsa_firmware::stimulus`) and
+//!   `telemetry.bin`, the telemetry byte stream the robot would send on its UART for this
+//!   wing: a leading `0x00`, then one dsa-telemetry `Sample` frame (running `seq`) per
+//!   reported period (`report::TELEMETRY_DECIMATION`), built by `report::telemetry_sample`
+//!   as on the STM32G431. The telemetry is encoded outside the timed control path.
 //! - **pil** (`arg=pil`): processor-in-the-loop. Reads the setup and then one stimulus
 //!   record per period from the pipe `pil-down`, which the host plant (`pil-host/`) fills
 //!   with what its ADC read in the period the board's last command drove; answers each
@@ -28,16 +32,19 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
 use dsa_core::controller::{Controller, Mode, TickInput};
+use dsa_core::estimator::TerminalSample;
 use dsa_firmware::control::commands::{self, CommandLog};
 use dsa_firmware::control::{boot_wing, report, wing::PeriodInput};
 use dsa_firmware::pil::{self, Ready, Reply, Setup};
 use dsa_firmware::stimulus::{
     StimulusHeader, StimulusRecord, OUTPUT_RECORD_LEN, STIMULUS_HEADER_LEN, STIMULUS_RECORD_LEN,
 };
-use dsa_telemetry::Decoder;
+use dsa_telemetry::{encode_into, Decoder, Frame, Message, Wing as WingId, MAX_FRAME_LEN};
 
 /// Output records buffered per semihosting write.
 const OUT_BATCH: usize = 64;
+/// Telemetry frames buffered (at most) per semihosting write.
+const TELEMETRY_BATCH: usize = 64;
 
 #[entry]
 fn main() -> ! {
@@ -164,6 +171,8 @@ fn run() -> Result<(), &'static str> {
         .ok_or("cannot open stimulus.bin")?;
     let res = semihost::File::open(b"qemu-out.bin\0", semihost::MODE_WB)
         .ok_or("cannot create qemu-out.bin")?;
+    let tele = semihost::File::open(b"telemetry.bin\0", semihost::MODE_WB)
+        .ok_or("cannot create telemetry.bin")?;
 
     let mut hdr = [0u8; STIMULUS_HEADER_LEN];
     if !stim.read_exact(&mut hdr) {
@@ -191,6 +200,13 @@ fn run() -> Result<(), &'static str> {
     let mut total_counts: u64 = 0;
     let mut max_counts: u32 = 0;
     let mut rec = [0u8; STIMULUS_RECORD_LEN];
+    // Telemetry as the STM32G431 sends it: one 0x00 before the first frame
+    // (docs/telemetry.md), then a frame per reported period with a running seq.
+    let mut tele_buf = [0u8; TELEMETRY_BATCH * MAX_FRAME_LEN];
+    let mut tele_len = 1usize;
+    let (mut tele_frames, mut tele_bytes) = (0u32, 0u64);
+    let mut seq: u16 = 0;
+    let mut last_terminals = TerminalSample::default();
     for period in 0..hdr.n_periods {
         if !stim.read_exact(&mut rec) {
             return Err("short stimulus record");
@@ -226,12 +242,44 @@ fn run() -> Result<(), &'static str> {
             }
             in_batch = 0;
         }
+
+        // Telemetry (outside the timed region), as the STM32G431's `end_period` builds it.
+        if let Some(last) = r.samples().last() {
+            last_terminals = *last;
+        }
+        if report::is_reported(period) {
+            let sample = report::telemetry_sample(
+                WingId::Left,
+                period,
+                last_terminals,
+                r.supply_v,
+                wing.controller().mode(),
+                &o,
+            );
+            if tele_buf.len() - tele_len < MAX_FRAME_LEN {
+                if !tele.write_all(&tele_buf[..tele_len]) {
+                    return Err("write telemetry.bin");
+                }
+                tele_bytes += tele_len as u64;
+                tele_len = 0;
+            }
+            let frame = Frame::new(seq, Message::Sample(sample));
+            seq = seq.wrapping_add(1);
+            tele_len += encode_into(&frame, &mut tele_buf[tele_len..])
+                .map_err(|_| "telemetry frame does not fit")?;
+            tele_frames += 1;
+        }
     }
     if !res.write_all(&batch[..in_batch * OUTPUT_RECORD_LEN]) {
         return Err("write qemu-out.bin");
     }
+    if !tele.write_all(&tele_buf[..tele_len]) {
+        return Err("write telemetry.bin");
+    }
+    tele_bytes += tele_len as u64;
     stim.close();
     res.close();
+    tele.close();
 
     let n = u64::from(hdr.n_periods.max(1));
     // Instructions = counts · 1000 / counts_per_kinstr.
@@ -244,6 +292,12 @@ fn run() -> Result<(), &'static str> {
          mean {} max {}; of which dsa-core Controller::tick alone: mean {} \
          (SysTick {} counts per 1000 instructions, calibrated)",
         hdr.n_periods, mean_instr, max_instr, core_instr, counts_per_kinstr
+    );
+    let _ = writeln!(
+        out,
+        "qemu board: telemetry: {tele_frames} Sample frames (every {} periods), \
+         {tele_bytes} bytes to telemetry.bin",
+        report::TELEMETRY_DECIMATION
     );
     Ok(())
 }
