@@ -6,7 +6,9 @@
 #   3. QEMU mps2-an386 replay, on the real instruction set, of the controller inputs that
 #      host-sim's closed loop of the nominal scenario recorded (switching plant), and of a
 #      synthetic stimulus with fault paths; both compared bit for bit with the host's run
-#      of the same control path; instructions per tick;
+#      of the same control path; instructions per tick; the board's telemetry stream
+#      (telemetry.bin) checked against the same host run and converted to MCAP by
+#      `dsa-sim telemetry-to-mcap`;
 #   4. a short processor-in-the-loop case: host-sim's plant closed around the firmware in
 #      QEMU for 1000 periods, bit-identical to host-sim's own closed loop
 #      (`make pil` / firmware/pil.sh runs the long ones).
@@ -60,13 +62,33 @@ else
 fi
 say "replaying it in qemu-system-arm (mps2-an386, -icount shift=0)"
 fw_replay "$RUN/recorded"
-"$CHECK" compare "$RUN/recorded/stimulus.bin" "$RUN/recorded/qemu-out.bin"
+"$CHECK" compare "$RUN/recorded/stimulus.bin" "$RUN/recorded/qemu-out.bin" \
+    --telemetry "$RUN/recorded/telemetry.bin" | tee "$RUN/recorded/check.log"
 MEAN="$(sed -n 's/.*(control path): mean \([0-9]*\).*/\1/p' "$RUN/recorded/qemu.log")"
+
+say "telemetry stream of the replay through dsa-sim telemetry-to-mcap"
+# Sample frames host-check found, one per reported period (it checked that count).
+FRAMES="$(sed -n 's/^host-check: telemetry .*: \([0-9]*\) Sample frames.*/\1/p' "$RUN/recorded/check.log")"
+PWM_HZ="$(od -An -tu4 --endian=little -j12 -N4 "$RUN/recorded/stimulus.bin" | tr -d ' ')"
+"$SIM" telemetry-to-mcap "$RUN/recorded/telemetry.bin" --out "$RUN/recorded/telemetry.mcap" \
+    --pwm-hz "$PWM_HZ" --json >"$RUN/recorded/telemetry-summary.json"
+if [ -z "$FRAMES" ] || [ "$FRAMES" -eq 0 ] ||
+    ! jq -e --argjson n "$FRAMES" --argjson b "$(stat -c %s "$RUN/recorded/telemetry.bin")" \
+        '.frames == $n and .decode_errors == 0 and .lost_frames == 0 and .bytes == $b
+         and .left.samples == $n and .right.samples == 0 and .status_frames == 0
+         and .command_frames == 0' \
+        "$RUN/recorded/telemetry-summary.json" >/dev/null; then
+    say "FAIL: telemetry-to-mcap summary does not match ${FRAMES:-?} Sample frames, 0 errors, 0 lost:"
+    cat "$RUN/recorded/telemetry-summary.json"
+    exit 1
+fi
+say "telemetry (recorded run): $FRAMES Sample frames, $(jq .bytes "$RUN/recorded/telemetry-summary.json") bytes, 0 decode errors, 0 lost; MCAP $RUN/recorded/telemetry.mcap"
 
 say "synthetic stimulus with fault paths (supply dip, NaN sample)"
 "$CHECK" gen "$RUN/synthetic/stimulus.bin" --periods 4000 --pwm-hz 2000
 fw_replay "$RUN/synthetic"
-"$CHECK" compare "$RUN/synthetic/stimulus.bin" "$RUN/synthetic/qemu-out.bin"
+"$CHECK" compare "$RUN/synthetic/stimulus.bin" "$RUN/synthetic/qemu-out.bin" \
+    --telemetry "$RUN/synthetic/telemetry.bin"
 
 if [ -z "$MEAN" ] || [ "$MEAN" -gt 1500 ]; then
     say "FAIL: instructions per control tick '${MEAN}' missing or above the 1500 ceiling"
@@ -77,5 +99,5 @@ say "instructions per control tick (recorded run): $MEAN (goal < 1000; 170 MHz, 
 # --- 4. processor-in-the-loop, short case --------------------------------------------
 say "PIL: host-sim's switching plant around the firmware in QEMU, 1000 periods"
 fw_pil --fidelity switching --duration-s 0.5
-say "checks: host tests, STM32G431 build and size, QEMU bit-exact replay (recorded and synthetic), PIL"
+say "checks: host tests, STM32G431 build and size, QEMU bit-exact replay and telemetry (recorded and synthetic), telemetry-to-mcap, PIL"
 echo "firmware: 4 passed, 0 failed"

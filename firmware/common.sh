@@ -20,6 +20,12 @@ fw_tools() {
         apt-get update -qq >/dev/null
         apt-get install -y -qq qemu-system-arm >/dev/null
     fi
+    if ! command -v jq >/dev/null 2>&1; then
+        say "installing jq"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq >/dev/null
+        apt-get install -y -qq jq >/dev/null
+    fi
     if ! command -v mkfifo >/dev/null 2>&1; then
         say "FAIL: mkfifo (coreutils) is needed for the PIL pipes"
         return 1
@@ -28,6 +34,7 @@ fw_tools() {
     QEMU_ELF="$TGT/$THUMB/release/qemu"
     CHECK="$TGT/host-check/$HOST/release/dsa-firmware-host-check"
     PIL="$TGT/pil-host/$HOST/debug/dsa-pil"
+    SIM="$TGT/pil-host/$HOST/debug/dsa-sim"
 }
 
 # --- builds -------------------------------------------------------------------------
@@ -43,16 +50,21 @@ fw_build_host_check() {
 }
 
 # pil-host (dsa-pil): host-sim's plant around the QEMU board, and the recorder of
-# host-sim's closed loop. Dev profile without debug info (see its Cargo.toml).
+# host-sim's closed loop. Dev profile without debug info (see its Cargo.toml). Also
+# host-sim's own CLI `dsa-sim` (for `telemetry-to-mcap`) from the same build of its
+# library: only its main.rs is compiled on top.
 fw_build_pil_host() {
     (cd "$FW/pil-host" && CARGO_TARGET_DIR="$TGT/pil-host" \
-        cargo build --quiet --target "$HOST")
+        cargo build --quiet --target "$HOST" &&
+        CARGO_TARGET_DIR="$TGT/pil-host" \
+            cargo build --quiet --target "$HOST" -p dsa-sim --bin dsa-sim)
 }
 
-# Runs the QEMU board in replay mode in directory $1 (stimulus.bin → qemu-out.bin).
+# Runs the QEMU board in replay mode in directory $1 (stimulus.bin → qemu-out.bin,
+# telemetry.bin).
 fw_replay() {
     local dir="$1"
-    rm -f "$dir/qemu-out.bin"
+    rm -f "$dir/qemu-out.bin" "$dir/telemetry.bin"
     (cd "$dir" && timeout 300 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
         -monitor none -serial none -icount shift=0 \
         -semihosting-config enable=on,target=native,arg=qemu \

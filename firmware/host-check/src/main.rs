@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! dsa-firmware-host-check gen STIMULUS [--periods N] [--pwm-hz F]
-//! dsa-firmware-host-check compare STIMULUS QEMU_OUT
+//! dsa-firmware-host-check compare STIMULUS QEMU_OUT [--telemetry TELEMETRY]
 //! ```
 //!
 //! `gen` writes a synthetic stimulus: the back-EMF of a wing flapping at the paper's
@@ -16,6 +16,15 @@
 //! the same stimulus and checks every field of every output record of the QEMU run
 //! **bit for bit**; it also runs a bare `dsa_core::Controller` and checks that the control
 //! path passes the controller's f32 outputs through unchanged.
+//!
+//! With `--telemetry`, it also checks the QEMU board's telemetry stream (`telemetry.bin`,
+//! the bytes the robot would send on its UART): decoded by `dsa-telemetry`, it must start
+//! with one `0x00`, have no decode error, no partial frame at the end and no `seq` gap
+//! (seq 0, 1, 2, ...), and hold exactly one left-wing `Sample` per reported period
+//! (`report::TELEMETRY_DECIMATION`), in order, equal bit for bit to the host's
+//! `report::telemetry_sample` of that period; its ω̂, validity, τ_D and faults must equal
+//! the QEMU output record's fields, its duty the signed duty of the record's applied
+//! command.
 
 use std::fs;
 use std::process::ExitCode;
@@ -23,6 +32,8 @@ use std::process::ExitCode;
 use dsa_core::controller::{Controller, Mode, TickInput};
 use dsa_core::estimator::{TerminalSample, SYNC_MAX_SAMPLES};
 use dsa_firmware::control::{boot_wing, default_config, report, wing::PeriodInput};
+use dsa_telemetry::{Decoder, Frame, Message, Sample, Wing as WingId, MAX_PAYLOAD_LEN};
+
 use dsa_firmware::stimulus::{
     OutputRecord, StimulusHeader, StimulusRecord, OUTPUT_RECORD_LEN, STIMULUS_HEADER_LEN,
     STIMULUS_RECORD_LEN,
@@ -44,7 +55,7 @@ fn main() -> ExitCode {
         Some("compare") => compare(&args[1..]),
         _ => Err(
             "usage: dsa-firmware-host-check gen STIMULUS [--periods N] [--pwm-hz F] | \
-                  compare STIMULUS QEMU_OUT"
+                  compare STIMULUS QEMU_OUT [--telemetry TELEMETRY]"
                 .to_string(),
         ),
     };
@@ -185,6 +196,17 @@ fn compare(args: &[String]) -> Result<(), String> {
     let mut bare = Controller::new(cfg);
     bare.set_mode(Mode::Async);
 
+    let telemetry = match args.iter().position(|a| a == "--telemetry") {
+        Some(i) => {
+            let path = args.get(i + 1).ok_or("--telemetry needs a path")?;
+            Some((path.as_str(), read_telemetry(path)?))
+        }
+        None => None,
+    };
+    let mut samples = telemetry.as_ref().map(|(_, f)| f.iter());
+    let mut last_terminals = TerminalSample::default();
+    let mut reported = 0usize;
+
     let mut faults_seen = 0usize;
     let mut drive_periods = 0usize;
     for (k, (rec, qb)) in recs
@@ -221,6 +243,24 @@ fn compare(args: &[String]) -> Result<(), String> {
                 "period {k}: control path differs from bare dsa-core"
             ));
         }
+        if let Some(last) = rec.samples().last() {
+            last_terminals = *last;
+        }
+        if let (Some(it), true) = (samples.as_mut(), report::is_reported(k as u32)) {
+            let host_s = report::telemetry_sample(
+                WingId::Left,
+                k as u32,
+                last_terminals,
+                rec.supply_v,
+                wing.controller().mode(),
+                &out,
+            );
+            let got = it
+                .next()
+                .ok_or(format!("telemetry ends before reported period {k}"))?;
+            check_sample(k, got, &host_s, &qemu)?;
+            reported += 1;
+        }
         faults_seen += usize::from(qemu.faults != 0);
         drive_periods += usize::from(qemu.command == 1 || qemu.command == 2);
     }
@@ -233,5 +273,98 @@ fn compare(args: &[String]) -> Result<(), String> {
          {faults_seen} fault periods; control path == bare dsa-core",
         recs.len()
     );
+    if let (Some((path, frames)), Some(mut it)) = (&telemetry, samples) {
+        if it.next().is_some() {
+            return Err(format!(
+                "{path}: {} Sample frames, expected {reported} (one per reported period)",
+                frames.len()
+            ));
+        }
+        let bytes = fs::metadata(path)
+            .map_err(|e| format!("{path}: {e}"))?
+            .len();
+        println!(
+            "host-check: telemetry {path}: {} Sample frames, {bytes} bytes, 0 decode errors, \
+             seq 0..{} without gaps; one per reported period (every {}), each bit-identical \
+             to the host's Sample and to the QEMU record (omega_est, valid, tau_d, duty, faults)",
+            frames.len(),
+            frames.len().saturating_sub(1),
+            report::TELEMETRY_DECIMATION
+        );
+    }
+    Ok(())
+}
+
+/// Decodes a telemetry capture of the QEMU board: a leading `0x00`, then only Sample
+/// frames, numbered 0, 1, 2, ... (mod 2^16), with no decode error and nothing left over.
+fn read_telemetry(path: &str) -> Result<Vec<Sample>, String> {
+    let b = fs::read(path).map_err(|e| format!("{path}: {e}"))?;
+    if b.first() != Some(&0x00) {
+        return Err(format!("{path}: does not start with the idle 0x00"));
+    }
+    let mut rx: Decoder<MAX_PAYLOAD_LEN> = Decoder::new();
+    let mut out = Vec::new();
+    for (i, r) in rx.feed(&b).enumerate() {
+        let Frame { seq, message } = r.map_err(|e| format!("{path}: frame {i}: {e:?}"))?;
+        if seq != i as u16 {
+            return Err(format!("{path}: frame {i} has seq {seq} (gap or reorder)"));
+        }
+        match message {
+            Message::Sample(s) => out.push(s),
+            m => return Err(format!("{path}: frame {i} is not a Sample: {m:?}")),
+        }
+    }
+    if rx.error_count() != 0 || rx.in_frame() {
+        return Err(format!(
+            "{path}: {} decode errors, partial frame at the end: {}",
+            rx.error_count(),
+            rx.in_frame()
+        ));
+    }
+    Ok(out)
+}
+
+/// Bit patterns of every field of a Sample (f32 as bits, so NaN compares too).
+fn sample_bits(s: &Sample) -> [u32; 12] {
+    [
+        s.wing as u32,
+        s.period_index,
+        s.v1_v.to_bits(),
+        s.v2_v.to_bits(),
+        s.omega_est_rad_s.to_bits(),
+        u32::from(s.omega_valid),
+        s.tau_d.to_bits(),
+        s.duty.to_bits(),
+        s.bridge as u32,
+        s.controller_mode as u32,
+        u32::from(s.faults.bits()),
+        s.supply_v.to_bits(),
+    ]
+}
+
+/// One telemetry Sample of period `k` against the host's Sample and the QEMU record.
+fn check_sample(k: usize, got: &Sample, host: &Sample, rec: &OutputRecord) -> Result<(), String> {
+    if sample_bits(got) != sample_bits(host) {
+        return Err(format!(
+            "period {k}: telemetry Sample differs from the host's\n  host {host:?}\n  qemu {got:?}"
+        ));
+    }
+    // The applied command's signed duty: the controller's duty when it drives, else 0.
+    let duty_bits = if rec.command == 1 || rec.command == 2 {
+        rec.duty_bits
+    } else {
+        0.0f32.to_bits()
+    };
+    let same = got.omega_est_rad_s.to_bits() == rec.omega_bits
+        && u32::from(got.omega_valid) == rec.omega_valid
+        && got.tau_d.to_bits() == rec.tau_d_bits
+        && got.duty.to_bits() == duty_bits
+        && u32::from(got.faults.bits()) == rec.faults;
+    if !same {
+        return Err(format!(
+            "period {k}: telemetry Sample and QEMU output record disagree\n  \
+             record {rec:08x?}\n  sample {got:?}"
+        ));
+    }
     Ok(())
 }
