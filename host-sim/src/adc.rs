@@ -114,7 +114,8 @@ pub struct Adc {
     lsb: f64,
     inv_lsb: f64,
     inv_ratio: f64,
-    max_code: f64,
+    /// Upper clamp of the scaled pin voltage: largest code + ½.
+    code_hi: f64,
     /// `σ` at the pin (V), 0 for none (then no draw is made).
     sigma: f64,
     rng: NoiseRng,
@@ -130,7 +131,7 @@ impl Adc {
             lsb: p.vref_v / full,
             inv_lsb: full / p.vref_v,
             inv_ratio: 1.0 / p.divider_ratio,
-            max_code: full - 1.0,
+            code_hi: (full - 1.0) + 0.5,
             sigma: if p.noise_rms_v.is_finite() && p.noise_rms_v > 0.0 {
                 p.noise_rms_v
             } else {
@@ -164,7 +165,15 @@ impl Adc {
             let z: f64 = StandardNormal.sample(&mut self.rng);
             pin += self.sigma * z;
         }
-        floor_nonneg((pin * self.inv_lsb).clamp(0.0, self.max_code + 0.5))
+        // `clamp(0, code_hi)` without its bounds assertion (same result, NaN included).
+        let mut x = pin * self.inv_lsb;
+        if x < 0.0 {
+            x = 0.0;
+        }
+        if x > self.code_hi {
+            x = self.code_hi;
+        }
+        floor_nonneg(x)
     }
 
     /// Terminal voltage the MCU reconstructs from a code (undoing the divider).
@@ -185,6 +194,15 @@ impl Adc {
     pub fn read(&mut self, v_terminal: f64) -> f64 {
         let c = self.code_f64(v_terminal);
         self.volts_of(c)
+    }
+
+    /// Samples both terminals, OUT1 then OUT2 (noise drawn in that order): the same as
+    /// `(read(v1), read(v2))`.
+    #[inline]
+    pub fn read_pair(&mut self, v1: f64, v2: f64) -> (f64, f64) {
+        let c1 = self.code_f64(v1);
+        let c2 = self.code_f64(v2);
+        (self.volts_of(c1), self.volts_of(c2))
     }
 
     /// Terminal-referred resolution (V per code).
@@ -271,6 +289,23 @@ mod tests {
         }
         assert!(adc.read(40.0) < 18.0);
         assert!(adc.read(-10.0) > -2.0);
+    }
+
+    // A pair read is two reads in order, bit for bit, noise and clamping included.
+    #[test]
+    fn pair_read_is_two_reads() {
+        let p = AdcParams {
+            noise_rms_v: 2e-3,
+            ..params()
+        };
+        let (mut a, mut b) = (Adc::new(p, 7), Adc::new(p, 7));
+        for k in 0..500 {
+            let v1 = -20.0 + f64::from(k) * 0.09;
+            let v2 = 15.0 - f64::from(k) * 0.05;
+            let (r1, r2) = a.read_pair(v1, v2);
+            assert_eq!(r1.to_bits(), b.read(v1).to_bits());
+            assert_eq!(r2.to_bits(), b.read(v2).to_bits());
+        }
     }
 
     // Noise: the same seed gives the same codes; the spread matches σ/g at the terminal.

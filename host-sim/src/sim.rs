@@ -636,8 +636,7 @@ impl<P: Plant, C: TickController> WingLoop<P, C> {
         let (mut last_v1, mut last_v2) = (f64::NAN, f64::NAN);
         let (mut w_sum, mut w_n) = (0.0, 0u32);
         for r in &self.readings {
-            let v1 = self.adc.read(r.v1);
-            let v2 = self.adc.read(r.v2);
+            let (v1, v2) = self.adc.read_pair(r.v1, r.v2);
             let sample = TerminalSample {
                 v1: v1 as f32,
                 v2: v2 as f32,
