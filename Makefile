@@ -4,7 +4,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 THUMB := thumbv7em-none-eabihf
 
-.PHONY: demo test setup-rust fmt-check clippy cargo-test core-thumb firmware-test python-test bench pil
+.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil
 
 setup-rust:
 	@command -v rustup >/dev/null || { echo "rustup is required (https://rustup.rs)"; exit 1; }
@@ -22,6 +22,10 @@ clippy: setup-rust
 cargo-test: setup-rust
 	$(CARGO) test --workspace
 
+# Rustdoc of the workspace, broken intra-doc links included, as errors.
+doc-check: setup-rust
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
+
 # The no_std core must build for the MCU target.
 core-thumb: setup-rust
 	$(CARGO) build -p dsa-core --target $(THUMB) --release
@@ -33,7 +37,7 @@ firmware-test: setup-rust
 python-test: setup-rust
 	bash python/ci.sh
 
-test: fmt-check clippy cargo-test core-thumb firmware-test python-test
+test: fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test
 	@echo "make test: all checks passed"
 
 demo: setup-rust

@@ -10,10 +10,13 @@
 //!   (`I φ'' + b φ' + Γ|φ'|φ' + k φ = τ`, stroke stops), at two fidelities ([`plant`]).
 //! - [`scenario`]: every parameter as a `section.name_unit` key over the default robot
 //!   ([`params`]).
-//! - [`sim`]: the closed loop, [`analysis`]: steady frequency/amplitude,
-//!   [`stability`]: linearisation and Hopf thresholds, [`sweep`]: (μ, r3) grids in
-//!   parallel, [`calibrate`]: a monotone back-EMF → speed table fitted as a QP,
-//!   [`mcap_out`]: MCAP logs for Foxglove.
+//! - [`sim`]: the closed loop (around dsa-core's `Controller`, or any [`TickController`]
+//!   such as the firmware in QEMU), [`analysis`]: steady frequency/amplitude,
+//!   [`stability`](mod@stability): linearisation and Hopf thresholds,
+//!   [`sweep`](mod@sweep): (μ, r3) grids in parallel, [`calibrate`](mod@calibrate): a
+//!   monotone back-EMF → speed table fitted as a QP.
+//! - [`mcap_out`]: MCAP logs for Foxglove; [`telemetry_capture`]: recorded firmware
+//!   telemetry to the same topics; [`cli`]: the scenario options shared by the tools.
 //!
 //! ```
 //! use dsa_sim::{simulate, Scenario};
