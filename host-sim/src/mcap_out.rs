@@ -192,13 +192,13 @@ pub fn write_pair_mcap(run: &PairRun, path: &Path) -> Result<(), SimError> {
         write_wing(&mut w, &run.left, "left")?;
         write_wing(&mut w, &run.right, "right")?;
         if run.summary.coupled {
-            let name = "dsa_wing.coupling_strings";
-            let sid = w
-                .add_schema(name, "jsonschema", schema(name, STRINGS_FIELDS).as_bytes())
-                .map_err(mcap_err)?;
-            let cid = w
-                .add_channel(sid, "/coupling/strings", "json", &BTreeMap::new())
-                .map_err(mcap_err)?;
+            let cid = json_channel(
+                &mut w,
+                "dsa_wing.coupling_strings",
+                "/coupling/strings",
+                STRINGS_FIELDS,
+                &[],
+            )?;
             for (k, (s, tq)) in run.stretch_m.iter().zip(&run.string_torque_n_m).enumerate() {
                 let t = run.left.trace.t.get(k).copied().unwrap_or(0.0);
                 let body = message(
@@ -220,6 +220,29 @@ pub fn write_pair_mcap(run: &PairRun, path: &Path) -> Result<(), SimError> {
         w.finish().map_err(mcap_err)?;
         Ok(())
     })
+}
+
+/// Adds a JSON channel on `topic` whose JSON Schema `schema_name` lists `fields` (every
+/// one a number, all required), with channel metadata `meta`; returns the channel id.
+pub(crate) fn json_channel(
+    w: &mut McapWriter,
+    schema_name: &str,
+    topic: &str,
+    fields: &[&str],
+    meta: &[(&str, &str)],
+) -> Result<u16, SimError> {
+    let sid = w
+        .add_schema(
+            schema_name,
+            "jsonschema",
+            schema(schema_name, fields).as_bytes(),
+        )
+        .map_err(mcap_err)?;
+    let meta: BTreeMap<String, String> = meta
+        .iter()
+        .map(|(k, v)| ((*k).to_string(), (*v).to_string()))
+        .collect();
+    w.add_channel(sid, topic, "json", &meta).map_err(mcap_err)
 }
 
 pub(crate) type McapWriter = mcap::Writer<BufWriter<File>>;
@@ -268,15 +291,13 @@ fn write_wing(w: &mut McapWriter, run: &Run, wing: &str) -> Result<(), SimError>
     let contact = [("contact", CONTACT_FIELDS)];
     let extra: &[(&str, &[&str])] = if with_contact { &contact } else { &[] };
     for (topic, fields) in TOPICS.iter().chain(extra) {
-        let name = format!("dsa_wing.{topic}");
-        let sid = w
-            .add_schema(&name, "jsonschema", schema(&name, fields).as_bytes())
-            .map_err(mcap_err)?;
-        let mut meta = BTreeMap::new();
-        meta.insert("wing".to_string(), wing.to_string());
-        let cid = w
-            .add_channel(sid, &format!("/{wing}/{topic}"), "json", &meta)
-            .map_err(mcap_err)?;
+        let cid = json_channel(
+            w,
+            &format!("dsa_wing.{topic}"),
+            &format!("/{wing}/{topic}"),
+            fields,
+            &[("wing", wing)],
+        )?;
         channels.insert(*topic, (cid, *fields));
     }
 

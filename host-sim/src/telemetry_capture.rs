@@ -44,7 +44,7 @@ use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
 
 use crate::error::SimError;
-use crate::mcap_out::{mcap_err, message, ns, open, schema, via_partial, McapWriter};
+use crate::mcap_out::{json_channel, mcap_err, message, ns, open, via_partial, McapWriter};
 
 /// The per-wing topics of a recorded file and their fields (see the module docs).
 pub const RECORDED_TOPICS: &[(&str, &[&str])] = &[
@@ -284,25 +284,22 @@ impl RecordedLog {
         let mut channels = [[0u16; 5]; 2];
         for (wi, wing) in [Wing::Left, Wing::Right].into_iter().enumerate() {
             for (ti, (topic, fields)) in RECORDED_TOPICS.iter().enumerate() {
-                let name = format!("dsa_wing.recorded.{topic}");
-                let sid = w
-                    .add_schema(&name, "jsonschema", schema(&name, fields).as_bytes())
-                    .map_err(mcap_err)?;
-                let mut meta = BTreeMap::new();
-                meta.insert("wing".to_string(), wing_name(wing).to_string());
-                meta.insert("source".to_string(), "telemetry".to_string());
-                channels[wi][ti] = w
-                    .add_channel(sid, &format!("/{}/{topic}", wing_name(wing)), "json", &meta)
-                    .map_err(mcap_err)?;
+                channels[wi][ti] = json_channel(
+                    w,
+                    &format!("dsa_wing.recorded.{topic}"),
+                    &format!("/{}/{topic}", wing_name(wing)),
+                    fields,
+                    &[("wing", wing_name(wing)), ("source", "telemetry")],
+                )?;
             }
         }
-        let name = "dsa_wing.recorded.link_status";
-        let sid = w
-            .add_schema(name, "jsonschema", schema(name, STATUS_FIELDS).as_bytes())
-            .map_err(mcap_err)?;
-        let status = w
-            .add_channel(sid, "/link/status", "json", &BTreeMap::new())
-            .map_err(mcap_err)?;
+        let status = json_channel(
+            w,
+            "dsa_wing.recorded.link_status",
+            "/link/status",
+            STATUS_FIELDS,
+            &[],
+        )?;
         Ok(Self {
             channels,
             status,
