@@ -93,6 +93,9 @@ pub struct CaptureSummary {
     /// Firmware frames missing by sequence number (gaps in `seq` between decoded
     /// firmware → host frames).
     pub lost_frames: u64,
+    /// Jumps of the firmware's sequence number by half its range or more (or backwards):
+    /// counted as the sender restarting, not as lost frames.
+    pub seq_restarts: u64,
     /// Status frames.
     pub status_frames: u64,
     /// Host → firmware command frames found in the capture (not written to the log).
@@ -188,7 +191,14 @@ pub fn capture_to_mcap(
         for f in &frames {
             if !matches!(f.message, Message::Command(_)) {
                 if let Some(prev) = last_fw_seq {
-                    sum.lost_frames += u64::from(f.seq.wrapping_sub(prev).wrapping_sub(1));
+                    // A jump of half the sequence space or more is the sender starting again
+                    // (a reset), not 30 000 lost frames.
+                    let gap = f.seq.wrapping_sub(prev).wrapping_sub(1);
+                    if gap < 1 << 15 {
+                        sum.lost_frames += u64::from(gap);
+                    } else {
+                        sum.seq_restarts += 1;
+                    }
                 }
                 last_fw_seq = Some(f.seq);
             }
@@ -410,6 +420,37 @@ mod tests {
         assert_eq!(c.next(102), (102, false));
         assert_eq!(c.next(0), (103, true));
         assert_eq!(c.next(4), (107, false));
+    }
+
+    // Lost frames by sequence number: a gap is lost frames, a jump backwards a restart.
+    #[test]
+    fn sequence_gaps_and_restarts() {
+        use dsa_telemetry::{encode_into, BridgeMode, ControllerMode, FaultFlags, MAX_FRAME_LEN};
+        let s = |p: u32| Sample {
+            wing: Wing::Left,
+            period_index: p,
+            v1_v: 0.0,
+            v2_v: 0.0,
+            omega_est_rad_s: 0.0,
+            omega_valid: true,
+            tau_d: 0.0,
+            duty: 0.0,
+            bridge: BridgeMode::Coast,
+            controller_mode: ControllerMode::Off,
+            faults: FaultFlags::NONE,
+            supply_v: 15.0,
+        };
+        let mut wire = vec![0u8];
+        // seq 65534, 65535, (0 lost), 1, 4 (2 lost), then a reset to 0.
+        for (i, seq) in [65534u16, 65535, 1, 4, 0, 1].into_iter().enumerate() {
+            let mut buf = [0u8; MAX_FRAME_LEN];
+            let n = encode_into(&Frame::new(seq, s(i as u32)), &mut buf).unwrap();
+            wire.extend_from_slice(&buf[..n]);
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let sum = capture_to_mcap(&wire, "t", 2000.0, &dir.path().join("s.mcap")).unwrap();
+        assert_eq!((sum.lost_frames, sum.seq_restarts), (3, 1));
+        assert_eq!(sum.left.samples, 6);
     }
 
     // No Sample frame or a bad frequency: an error, and no file.
