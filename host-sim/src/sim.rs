@@ -461,7 +461,7 @@ pub(crate) struct WingLoop<P: Plant, C: TickController = Controller> {
     samples: SampleTrace,
     win_t: Vec<f64>,
     win_phi: Vec<f64>,
-    win_energy: Vec<EnergyRow>,
+    win_ledger: Vec<(Ledger, f64)>,
     load_torque: Vec<f64>,
     obstacle_active: Vec<bool>,
     offsets: Vec<f64>,
@@ -554,7 +554,7 @@ impl<P: Plant, C: TickController> WingLoop<P, C> {
             samples: SampleTrace::default(),
             win_t: Vec::with_capacity(n_win),
             win_phi: Vec::with_capacity(n_win),
-            win_energy: Vec::with_capacity(n_win),
+            win_ledger: Vec::with_capacity(n_win),
             load_torque: Vec::with_capacity(n_load),
             obstacle_active: Vec::with_capacity(n_load),
             offsets: Vec::with_capacity(16),
@@ -673,10 +673,8 @@ impl<P: Plant, C: TickController> WingLoop<P, C> {
         if in_window {
             self.win_t.push(t_end);
             self.win_phi.push(st.phi);
-            self.win_energy.push(EnergyRow::new(
-                &self.plant.ledger(),
-                self.plant.stored_energy(),
-            ));
+            self.win_ledger
+                .push((self.plant.ledger(), self.plant.stored_energy()));
             let est = f64::from(out.omega_est);
             self.err[0] += (est - st.omega).powi(2);
             self.err[2] += st.omega * st.omega;
@@ -717,7 +715,7 @@ impl<P: Plant, C: TickController> WingLoop<P, C> {
     /// The summary and the run.
     pub(crate) fn finish(self, s: &Scenario, wall_time_s: f64) -> Run {
         let steady = steady_state(&self.win_t, &self.win_phi);
-        let power = power_summary(&self.win_t, &self.win_energy, &steady);
+        let power = power_summary(&self.win_t, &self.win_ledger, &steady);
         let n_win = self.win_t.len().max(1) as f64;
         let arm = s.get_f64("obstacle.lever_arm_mm") * 1e-3;
         let raw: Vec<f64> = self.load_torque.iter().map(|t| t / arm).collect();
@@ -830,80 +828,39 @@ fn run_loop<P: Plant, C: TickController>(
     Ok(w.finish(s, wall_time_s))
 }
 
-/// What the power summary needs of the energy ledger at a window period's end (J):
-/// supply, copper, diode, shaft, aero, viscous + Coulomb, stop, load, stored.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct EnergyRow([f64; 9]);
-
-impl EnergyRow {
-    #[inline]
-    fn new(l: &Ledger, stored: f64) -> EnergyRow {
-        EnergyRow([
-            l.elec.supply,
-            l.elec.copper,
-            l.elec.diode,
-            l.mech.shaft,
-            l.mech.aero,
-            l.mech.viscous + l.mech.coulomb,
-            l.mech.stop,
-            l.mech.load,
-            stored,
-        ])
-    }
-}
-
-/// Index of the first element of `t` nearest to `x` (`|t[i] − x|` least, ties to the
-/// lowest index; 0 for an empty `t` or a non-finite `x`), for `t` sorted ascending: what a
-/// scan with `min_by` finds, in `O(log n)`.
-fn nearest_index(t: &[f64], x: f64) -> usize {
-    if t.is_empty() || !x.is_finite() {
-        return 0;
-    }
-    let d = |i: usize| (t[i] - x).abs();
-    // The distances do not increase up to the first `t[i] ≥ x` and do not decrease
-    // from it (rounding of `t[i] − x` is monotone in `t[i]`).
-    let p = t.partition_point(|&ti| ti < x);
-    if p == 0 {
-        return 0;
-    }
-    if p < t.len() && d(p) < d(p - 1) {
-        return p;
-    }
-    let (mut i, m) = (p - 1, d(p - 1));
-    while i > 0 && d(i - 1) == m {
-        i -= 1;
-    }
-    i
-}
-
 /// Mean powers over whole cycles of the window (the whole window if it has none).
-fn power_summary(t: &[f64], energy: &[EnergyRow], ss: &SteadyState) -> PowerSummary {
-    if energy.len() < 2 {
+fn power_summary(t: &[f64], ledger: &[(Ledger, f64)], ss: &SteadyState) -> PowerSummary {
+    if ledger.len() < 2 {
         return PowerSummary::default();
     }
-    let (mut a, mut b) = (0, energy.len() - 1);
+    let (mut a, mut b) = (0, ledger.len() - 1);
     if ss.oscillating && ss.cycles >= 1 {
-        let (ia, ib) = (
-            nearest_index(t, ss.first_crossing_s),
-            nearest_index(t, ss.last_crossing_s),
-        );
+        // Once per run: a scan is plenty.
+        let near = |x: f64| {
+            t.iter()
+                .enumerate()
+                .min_by(|p, q| (p.1 - x).abs().total_cmp(&(q.1 - x).abs()))
+                .map_or(0, |(i, _)| i)
+        };
+        let (ia, ib) = (near(ss.first_crossing_s), near(ss.last_crossing_s));
         if ib > ia {
             a = ia;
             b = ib;
         }
     }
     let dt = t[b] - t[a];
-    let (ea, eb) = (energy[a].0, energy[b].0);
-    let e = |i: usize| (eb[i] - ea[i]) / dt;
-    let electrical = e(0);
-    let copper = e(1);
-    let diode = e(2);
-    let mechanical = e(3);
-    let aero = e(4);
-    let friction = e(5);
-    let stop = e(6);
-    let load = e(7);
-    let stored = e(8);
+    let (la, sa) = ledger[a];
+    let (lb, sb) = ledger[b];
+    let e = |f: fn(&Ledger) -> f64| (f(&lb) - f(&la)) / dt;
+    let electrical = e(|l| l.elec.supply);
+    let copper = e(|l| l.elec.copper);
+    let diode = e(|l| l.elec.diode);
+    let mechanical = e(|l| l.mech.shaft);
+    let aero = e(|l| l.mech.aero);
+    let friction = e(|l| l.mech.viscous + l.mech.coulomb);
+    let stop = e(|l| l.mech.stop);
+    let load = e(|l| l.mech.load);
+    let stored = (sb - sa) / dt;
     let resid = electrical - copper - diode - aero - friction - stop - load - stored;
     PowerSummary {
         electrical_w: electrical,
@@ -921,51 +878,5 @@ fn power_summary(t: &[f64], energy: &[EnergyRow], ss: &SteadyState) -> PowerSumm
             0.0
         },
         window_s: dt,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::nearest_index;
-
-    /// The scan the search replaces.
-    fn scan(t: &[f64], x: f64) -> usize {
-        t.iter()
-            .enumerate()
-            .min_by(|p, q| (p.1 - x).abs().total_cmp(&(q.1 - x).abs()))
-            .map_or(0, |(i, _)| i)
-    }
-
-    #[test]
-    fn nearest_index_is_the_scan() {
-        let period = 5e-4;
-        let t: Vec<f64> = (1000..2000u32)
-            .map(|k| f64::from(k) * period + period)
-            .collect();
-        let mut xs = vec![
-            0.0,
-            -1.0,
-            t[0],
-            t[999],
-            3.0,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
-        for i in 0..999 {
-            xs.push(t[i]);
-            xs.push(0.5 * (t[i] + t[i + 1]));
-            xs.push(t[i] + 0.3 * period);
-            xs.push(t[i] + 0.7 * period);
-        }
-        for x in xs {
-            assert_eq!(nearest_index(&t, x), scan(&t, x), "x = {x}");
-        }
-        // Repeated times and ties: the first of the nearest.
-        let t = [0.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0];
-        for x in [0.5, 1.0, 1.5, 2.0, 2.5, 3.5, -0.5] {
-            assert_eq!(nearest_index(&t, x), scan(&t, x), "x = {x}");
-        }
-        assert_eq!(nearest_index(&[], 1.0), scan(&[], 1.0));
     }
 }
