@@ -55,6 +55,11 @@ pub const RECORDED_TOPICS: &[(&str, &[&str])] = &[
     ("board", &["supply_v", "controller_mode", "period_index"]),
 ];
 
+/// Index of `drive` in [`RECORDED_TOPICS`]: the topic stamped one period after the tick.
+const DRIVE: usize = 3;
+/// Per-wing topics.
+const N_TOPICS: usize = RECORDED_TOPICS.len();
+
 /// Fields of `/link/status`.
 pub const STATUS_FIELDS: &[&str] = &[
     "accepted",
@@ -278,7 +283,7 @@ fn wing_name(w: Wing) -> &'static str {
 /// Channels and clocks of a recorded file being written.
 struct RecordedLog {
     /// `[wing][topic]` channel ids, in [`RECORDED_TOPICS`] order.
-    channels: [[u16; 5]; 2],
+    channels: [[u16; N_TOPICS]; 2],
     status: u16,
     clocks: [PeriodClock; 2],
     period: f64,
@@ -291,7 +296,7 @@ struct RecordedLog {
 
 impl RecordedLog {
     fn new(w: &mut McapWriter, period: f64) -> Result<Self, SimError> {
-        let mut channels = [[0u16; 5]; 2];
+        let mut channels = [[0u16; N_TOPICS]; 2];
         for (wi, wing) in [Wing::Left, Wing::Right].into_iter().enumerate() {
             for (ti, (topic, fields)) in RECORDED_TOPICS.iter().enumerate() {
                 channels[wi][ti] = json_channel(
@@ -359,7 +364,7 @@ impl RecordedLog {
         self.t_tick = self.t_tick.max(tick);
         let ch = self.channels[wi];
         let (v1, v2) = (f64::from(s.v1_v), f64::from(s.v2_v));
-        let values: [&[f64]; 5] = [
+        let values: [&[f64]; N_TOPICS] = [
             &[v1, v2, v1 - v2],
             &[
                 f64::from(s.omega_est_rad_s),
@@ -379,7 +384,11 @@ impl RecordedLog {
         ];
         for (ti, ((_, fields), v)) in RECORDED_TOPICS.iter().zip(values).enumerate() {
             // The command is stamped at the end of the period it commands (see module docs).
-            let t = if ti == 3 { tick + self.period } else { tick };
+            let t = if ti == DRIVE {
+                tick + self.period
+            } else {
+                tick
+            };
             self.put(w, ch[ti], fields, t, v)?;
         }
         Ok(())
@@ -408,6 +417,12 @@ impl RecordedLog {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // The per-sample values are written in RECORDED_TOPICS order, `drive` at DRIVE.
+    #[test]
+    fn drive_index_names_drive() {
+        assert_eq!(RECORDED_TOPICS[DRIVE].0, "drive");
+    }
 
     // Wrap-around continues the count; a backwards index is a restart one period later.
     #[test]
