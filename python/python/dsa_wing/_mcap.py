@@ -199,8 +199,6 @@ def read_mcap(path: str | os.PathLike[str], wing: str | None = None) -> Recorded
         return _read_recorded(path, per_topic, metadata, wing)
 
     state_topic = f"/{wing}/state"
-    if state_topic not in per_topic:
-        raise ValueError(f"{path}: no {state_topic} channel; not a dsa-wing log")
     t_ns = np.asarray(per_topic[state_topic][0], dtype=np.int64)
     n = t_ns.size
     arrays: dict[str, np.ndarray] = {"t": _period_ends(t_ns, metadata)}
@@ -211,10 +209,7 @@ def read_mcap(path: str | os.PathLike[str], wing: str | None = None) -> Recorded
         ts, ms = per_topic[topic]
         if len(ts) != n or not np.array_equal(np.asarray(ts, dtype=np.int64), t_ns):
             raise ValueError(f"{path}: {topic} is not on the time base of {state_topic}")
-        if dtype is np.float64:
-            arrays[attr] = np.array([_num(m.get(fld)) for m in ms], dtype=np.float64)
-        else:
-            arrays[attr] = np.array([_num(m.get(fld)) for m in ms]).astype(dtype)
+        arrays[attr] = _column(ms, fld, dtype)
 
     samples: dict[str, np.ndarray] = {}
     term = per_topic.get(f"/{wing}/terminals")
@@ -290,12 +285,12 @@ def _read_recorded(
     pwm_hz = float(cap.get("pwm_hz", "nan"))
     drive = per_topic.get(f"/{wing}/drive")
     if drive is not None and np.isfinite(pwm_hz):
+        # One drive message per sample, in the same order, one period (±1 ns of rounding)
+        # after the sample's tick.
         d_ns = np.asarray(drive[0], dtype=np.int64)
-        want = np.round((np.rint(t_ns / 1e9 * pwm_hz) + 1.0) / pwm_hz * 1e9).astype(np.int64)
-        idx = np.clip(np.searchsorted(d_ns, want - 1), 0, max(d_ns.size - 1, 0))
-        ok = d_ns.size > 0 and np.all(np.abs(d_ns[idx] - want) <= 1)
-        if not ok or d_ns.size != t_ns.size:
+        step = np.abs(d_ns - t_ns - round(1e9 / pwm_hz)) if d_ns.size == t_ns.size else None
+        if step is None or np.any(step > 1):
             raise ValueError(f"{path}: /{wing}/drive is not one period after {base}")
         for _suffix, fld, attr, dtype in _RECORDED_NEXT:
-            arrays[attr] = _column([drive[1][i] for i in idx], fld, dtype)
+            arrays[attr] = _column(drive[1], fld, dtype)
     return RecordedRun(path, arrays, {}, t_ns, metadata)
