@@ -88,6 +88,10 @@ enum Cmd {
     /// Paper Fig. 6B,E: the robot on the vertical trackway, lifted by both wings
     /// (`wing.model = "blade_element"`): height over time, climb time, steady height.
     Trackway(TrackwayArgs),
+    /// Paper Fig. 7A–D, Fig. 1F: one free flight of the 6-DoF robot in open air (its
+    /// dampers, both wings with their own controllers and the strings): outcome, climb,
+    /// attitude.
+    Fly(FlyArgs),
     /// Convert a capture of the firmware's telemetry UART (raw bytes, docs/telemetry.md)
     /// into an MCAP log with the simulator's topics (`/left/...`, `/right/...`).
     TelemetryToMcap(TelemetryToMcapArgs),
@@ -204,6 +208,34 @@ struct TrackwayArgs {
     /// Write both wings and the body as MCAP (`/left/...`, `/right/...`, `/trackway/body`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Print one JSON object instead of the human summary.
+    #[arg(long)]
+    json: bool,
+}
+
+// `dsa-sim fly`.
+#[derive(Args)]
+struct FlyArgs {
+    #[command(flatten)]
+    s: ScenarioArgs,
+    /// Write the flight as MCAP (`/tf` body pose, `/flight/body`, `/left/...`, `/right/...`).
+    #[arg(long)]
+    mcap: Option<PathBuf>,
+    /// Release position x (mm, world frame, from the cage axis).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    x_mm: f64,
+    /// Release position y (mm).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    y_mm: f64,
+    /// Release yaw (°).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    yaw_deg: f64,
+    /// Release roll (°).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    roll_deg: f64,
+    /// Release pitch (°).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pitch_deg: f64,
     /// Print one JSON object instead of the human summary.
     #[arg(long)]
     json: bool,
@@ -340,6 +372,7 @@ fn main() -> ExitCode {
         Cmd::InertiaRatio(a) => cmd_inertia_ratio(a),
         Cmd::Damage(a) => cmd_damage(a),
         Cmd::Trackway(a) => cmd_trackway(a),
+        Cmd::Fly(a) => cmd_fly(a),
         Cmd::TelemetryToMcap(a) => cmd_telemetry_to_mcap(a),
         Cmd::Identify(a) => cmd_identify(a),
         Cmd::Tune(a) => cmd_tune(a),
@@ -672,6 +705,68 @@ fn cmd_trackway(a: TrackwayArgs) -> CmdResult {
             opt(sm.recovery_time_s, "s")
         );
     }
+    Ok(())
+}
+
+fn cmd_fly(a: FlyArgs) -> CmdResult {
+    check_out(
+        a.mcap.as_deref(),
+        Partial::Appended,
+        &[a.s.scenario.as_deref()],
+    )?;
+    let sc = a.s.load()?;
+    let release = dsa_sim::studies::flight::Release {
+        x_m: a.x_mm * 1e-3,
+        y_m: a.y_mm * 1e-3,
+        yaw_rad: a.yaw_deg.to_radians(),
+        roll_rad: a.roll_deg.to_radians(),
+        pitch_rad: a.pitch_deg.to_radians(),
+    };
+    let r = dsa_sim::studies::flight::simulate_flight(
+        &sc,
+        &release,
+        &RunOptions {
+            record: a.mcap.is_some(),
+            progress: None,
+        },
+    )?;
+    if let Some(path) = &a.mcap {
+        dsa_sim::io::mcap_out::write_flight_mcap(&r, path)?;
+    }
+    if a.json {
+        return print_json(&r.summary, SimError::Request);
+    }
+    let sm = &r.summary;
+    let opt =
+        |x: Option<f64>, unit: &str| x.map_or("never".to_string(), |v| format!("{v:.3} {unit}"));
+    outln!(
+        "outcome       {:?} (failure at {}), top reached {}",
+        sm.outcome,
+        opt(sm.failure_time_s, "s"),
+        opt(sm.top_time_s, "s")
+    );
+    outln!(
+        "height        max {:.1} mm, final {:.1} mm, {:.1} mm after 1 s",
+        sm.max_height_mm,
+        sm.final_height_mm,
+        sm.climb_mm_in_1s
+    );
+    outln!(
+        "attitude      max tilt {:.1}°, mean yaw rate {:.1}°/s, max radius {:.1} mm",
+        sm.max_tilt_deg,
+        sm.mean_yaw_rate_deg_per_s,
+        sm.max_radius_mm
+    );
+    outln!(
+        "wings         left {}, {:.1}°, {:.1} mN; right {}, {:.1}°, {:.1} mN; weight {:.1} mN",
+        hz(sm.left.frequency_hz),
+        sm.left.amplitude_deg,
+        sm.left_lift_mn,
+        hz(sm.right.frequency_hz),
+        sm.right.amplitude_deg,
+        sm.right_lift_mn,
+        sm.weight_mn
+    );
     Ok(())
 }
 

@@ -20,7 +20,7 @@
 //! assert_eq!(p.estimator.blanking_us, 20.0);
 //! assert_eq!(Si::of(&p).estimator.blanking, 20.0 * 1e-6);
 //! assert_eq!(KEY.dsa.r3_per_s, "dsa.r3_per_s");
-//! assert_eq!(KEYS.len(), 116);
+//! assert_eq!(KEYS.len(), 139);
 //! ```
 
 use dsa_core::controller::Mode;
@@ -177,6 +177,28 @@ word_enum! {
         None = "none",
         /// Crossed coupling strings.
         Crossed = "crossed",
+    }
+}
+
+word_enum! {
+    /// What the air dampers feel (`damper.model`).
+    DamperModel {
+        /// Cross-flow drag in the wings' induced flow (momentum theory).
+        Induced = "induced",
+        /// Cross-flow drag of the body's own motion only (no downwash through the sails).
+        CrossFlow = "cross_flow",
+        /// No dampers (their mass stays in the parts list).
+        None = "none",
+    }
+}
+
+word_enum! {
+    /// What a hand catch holds in flight (`flight.catch_holds`).
+    CatchHolds {
+        /// The body and both wings (the paper's Fig. 1F).
+        BodyAndWings = "body_and_wings",
+        /// The body only: the wings keep flapping.
+        Body = "body",
     }
 }
 
@@ -479,6 +501,61 @@ declare_keys! {
             "tether linear density (4 × 39 AWG copper: 4 × 0.057 g/m + insulation, paper Methods)";
         tether_stiffness_mn_per_mm: real f64 = 0.25, real(0.0, 1e4) => tether_stiffness,
             "tether bending stiffness pulling the robot to the floor (chosen, docs/physics.md §15)";
+    }
+    /// The free-flying robot's parts list (`dsa-sim fly`, docs/freeflight.md).
+    body: BodyKeys, BodySi, BodyNames {
+        chassis_g: real f64 = 1.3, pos(1000.0) => chassis_mass * MILLI,
+            "chassis frame + electronics, a box at the chassis centre (chosen: the parts sum to the paper's 5 g)";
+        chassis_width_mm: real f64 = 20.0, pos(1000.0) => chassis_width * MILLI,
+            "chassis box edge along body x, shaft to shaft (PHYSICS-NOTES §6)";
+        chassis_depth_mm: real f64 = 15.0, pos(1000.0) => chassis_depth * MILLI,
+            "chassis box edge along body y (PHYSICS-NOTES §6)";
+        chassis_height_mm: real f64 = 20.0, pos(1000.0) => chassis_height * MILLI,
+            "chassis box edge along body z (PHYSICS-NOTES §6)";
+        motor_g: real f64 = 1.25, pos(1000.0) => motor_mass * MILLI,
+            "one gearmotor, a point at its shaft on the chassis mid-plane (paper: Pololu 26:1, 1.25 g)";
+        spine_g: real f64 = 0.3, real(0.0, 1000.0) => spine_mass * MILLI,
+            "carbon spine along body z over body.height_mm, carrying the dampers (PHYSICS-NOTES §6)";
+        height_mm: real f64 = 200.0, pos(10_000.0) => height * MILLI,
+            "total robot height, damper tip to damper tip (paper: 200 mm)";
+        stroke_plane_mm: real f64 = 15.0, real(-1000.0, 1000.0) => stroke_plane * MILLI,
+            "height of the wings' stroke plane (the hinges) above the chassis centre (PHYSICS-NOTES §6)";
+    }
+    /// The two air dampers above and below the chassis (docs/freeflight.md).
+    damper: DamperKeys, DamperSi, DamperNames {
+        model: choice DamperModel = "induced", choice::<DamperModel>() => model,
+            "cross-flow drag in the wings' induced flow (induced), of the body's own motion only (cross_flow), or none";
+        mass_g: real f64 = 0.2, real(0.0, 1000.0) => mass * MILLI,
+            "one damper (two crossed sails), a point at its centre (PHYSICS-NOTES §6)";
+        offset_mm: real f64 = 70.0, real(0.0, 10_000.0) => offset * MILLI,
+            "distance of each damper's centre above / below the chassis centre (PHYSICS-NOTES §6)";
+        sail_width_mm: real f64 = 40.0, pos(1000.0) => sail_width * MILLI,
+            "width of one sail (PHYSICS-NOTES §6)";
+        sail_height_mm: real f64 = 60.0, pos(1000.0) => sail_height * MILLI,
+            "height of one sail (PHYSICS-NOTES §6; 2 × (70 + 30) = the paper's 200 mm)";
+        normal_coefficient: real f64 = 1.17, real(0.0, 10.0) => normal_coefficient,
+            "sail normal-force coefficient C_N (flat plate normal to the flow, Hoerner 1965)";
+        disk_stroke_deg: real f64 = 140.0, real(1.0, 360.0) => disk_stroke * DEGREE,
+            "stroke (peak to peak) of the actuator disk A_d = Φ R² whose downwash v_i = √(T/2ρA_d) flows through the sails (2 × the nominal 70° amplitude)";
+        inflow_lag_ms: real f64 = 40.0, real(0.0, 10_000.0) => inflow_lag * MILLI,
+            "time constant of the downwash following the thrust (the wake's travel to the lower damper, 85 mm at ≈ 2 m/s)";
+    }
+    /// One free flight (`dsa-sim fly`, docs/freeflight.md).
+    flight: FlightKeys, FlightSi, FlightNames {
+        release_s: real f64 = 0.5, real(0.0, 600.0) => release,
+            "the body is held at its release pose until this time while the wings start (dSA builds up in ≈ 0.3 s, docs/physics.md §15)";
+        duration_s: real f64 = 4.0, pos(600.0) => duration,
+            "flight time after the release (paper: airborne for 4 s); the run lasts flight.release_s + this";
+        top_height_mm: real f64 = 300.0, pos(100_000.0) => top_height * MILLI,
+            "rise of the centre of mass above its release height that counts as the top (chosen, docs/freeflight.md)";
+        tip_over_deg: real f64 = 60.0, real(1.0, 180.0) => tip_over * DEGREE,
+            "tilt beyond which the flight is a tip-over (1.8 × weight of lift holds the weight up to 56°)";
+        escape_radius_mm: real f64 = 1000.0, pos(100_000.0) => escape_radius * MILLI,
+            "horizontal distance from the cage centre beyond which the robot has escaped";
+        sinking_after_s: real f64 = 1.0, real(0.0, 600.0) => sinking_after,
+            "after the release, the time from which being below the release height is sinking";
+        catch_holds: choice CatchHolds = "body_and_wings", choice::<CatchHolds>() => catch_holds,
+            "what the catch.* event holds in flight: the body and both wings, or the body alone";
     }
 }
 

@@ -39,10 +39,10 @@ pub use crate::config::keys::Value;
 use crate::config::keys::{KeySpec, Kind};
 pub use crate::config::params::Fidelity;
 use crate::config::params::{
-    spec, AdcSi, AveragedModel, BridgeSi, CalibrationForm, CalibrationSi, ControlSi, CouplingSi,
-    DsaDiscretization, DsaSi, EstimatorMethod, EstimatorSi, MapperMode, MapperSi, MotorSi,
-    ObstacleMode, ObstacleSi, Params, RlCompensationMode, SensorSi, Si, SimSi, Strings, SyncSi,
-    TrackwaySi, WingModel, WingPlanform, WingSi, KEY, KEYS,
+    spec, AdcSi, AveragedModel, BodySi, BridgeSi, CalibrationForm, CalibrationSi, ControlSi,
+    CouplingSi, DamperSi, DsaDiscretization, DsaSi, EstimatorMethod, EstimatorSi, FlightSi,
+    MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params, RlCompensationMode, SensorSi,
+    Si, SimSi, Strings, SyncSi, TrackwaySi, WingModel, WingPlanform, WingSi, KEY, KEYS,
 };
 use crate::config::units::{MICRO, MILLI, NANO};
 use crate::error::SimError;
@@ -834,6 +834,9 @@ section_accessors!(
     sensor: SensorSi,
     coupling: CouplingSi,
     trackway: TrackwaySi,
+    body: BodySi,
+    damper: DamperSi,
+    flight: FlightSi,
 );
 
 #[cfg(test)]

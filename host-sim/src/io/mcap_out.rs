@@ -42,6 +42,7 @@ use crate::error::SimError;
 use crate::io::atomic::{write_atomic_with, Partial};
 use crate::sim::trace::{SampleRow, TraceRow};
 use crate::sim::Run;
+use crate::studies::flight::FlightRun;
 use crate::studies::pair::PairRun;
 use crate::studies::trackway::TrackwayRun;
 
@@ -184,6 +185,38 @@ messages! {
         lift_mn,
         /// Passive pitch at the period end (°, signed with the stroke velocity).
         pitch_deg,
+    }
+    /// `/flight/body`, per period, flight runs only (world frame, z up; attitude as
+    /// roll/pitch/yaw with `R = R_z(yaw) R_y(pitch) R_x(roll)`).
+    FlightBodyMsg = "flight_body" {
+        /// Centre of mass, world x (mm).
+        x_mm,
+        /// World y (mm).
+        y_mm,
+        /// Rise above the release height (mm).
+        height_mm,
+        /// Vertical speed (mm/s).
+        vz_mm_s,
+        /// Roll (°).
+        roll_deg,
+        /// Pitch (°).
+        pitch_deg,
+        /// Yaw (°, wrapped to ±180°).
+        yaw_deg,
+        /// Tilt of the body axis from the vertical (°).
+        tilt_deg,
+        /// Body-frame angular velocity about x (°/s).
+        wx_deg_s,
+        /// About y (°/s).
+        wy_deg_s,
+        /// About z (°/s).
+        wz_deg_s,
+        /// Both wings' force along the stroke axes, period mean (mN).
+        lift_mn,
+        /// The dampers' sideways force, body x (mN).
+        damper_fx_mn,
+        /// Body y (mN).
+        damper_fy_mn,
     }
     /// `/trackway/body`, per period, trackway runs only.
     BodyMsg = "trackway_body" {
@@ -488,6 +521,139 @@ pub fn write_trackway_mcap(run: &TrackwayRun, path: &Path) -> Result<(), SimErro
                 lift_mn: (lift[0] + lift[1]) * 1e3,
             };
             out.put(&mut w, bid, seq, *t, &msg)?;
+        }
+        w.finish().map_err(mcap_err)?;
+        Ok(())
+    })
+}
+
+/// Fields of `/flight/body`.
+pub const FLIGHT_BODY_FIELDS: &[&str] = FlightBodyMsg::FIELDS;
+
+/// Foxglove's `foxglove.FrameTransform` (JSON encoding): the body pose on `/tf`, the
+/// `world` → `body` transform, so the 3D panel shows the robot's axes moving.
+const FRAME_TRANSFORM_SCHEMA: &str = r#"{"title":"foxglove.FrameTransform","type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#;
+
+#[derive(Serialize)]
+struct Stamp {
+    sec: u64,
+    nsec: u64,
+}
+
+#[derive(Serialize)]
+struct Xyz {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+#[derive(Serialize)]
+struct Xyzw {
+    x: f64,
+    y: f64,
+    z: f64,
+    w: f64,
+}
+
+#[derive(Serialize)]
+struct FrameTransform {
+    timestamp: Stamp,
+    parent_frame_id: &'static str,
+    child_frame_id: &'static str,
+    translation: Xyz,
+    rotation: Xyzw,
+}
+
+/// Writes a flight: both wings' topics (as [`write_pair_mcap`]), `/left/aero`,
+/// `/right/aero` (lift, pitch), `/flight/body` (position, attitude, rates, lift, damper
+/// force) and `/tf` (`foxglove.FrameTransform`, `world` → `body`, in m).
+pub fn write_flight_mcap(run: &FlightRun, path: &Path) -> Result<(), SimError> {
+    write_atomic_with(path, Partial::Appended, |tmp| {
+        let mut w = open(tmp)?;
+        let summary =
+            serde_json::to_string(&run.summary).map_err(|e| SimError::Mcap(e.to_string()))?;
+        write_meta(&mut w, &run.scenario, summary)?;
+        write_wing(&mut w, &run.left, "left")?;
+        write_wing(&mut w, &run.right, "right")?;
+        let group = format!("dsa_wing.{}", AeroMsg::GROUP);
+        let al = json_channel(&mut w, &group, "/left/aero", AeroMsg::FIELDS, &[])?;
+        let ar = json_channel(&mut w, &group, "/right/aero", AeroMsg::FIELDS, &[])?;
+        let bid = json_channel(
+            &mut w,
+            &format!("dsa_wing.{}", FlightBodyMsg::GROUP),
+            "/flight/body",
+            FlightBodyMsg::FIELDS,
+            &[],
+        )?;
+        let sid = w
+            .add_schema(
+                "foxglove.FrameTransform",
+                "jsonschema",
+                FRAME_TRANSFORM_SCHEMA.as_bytes(),
+            )
+            .map_err(mcap_err)?;
+        let tid = w
+            .add_channel(sid, "/tf", "json", &BTreeMap::new())
+            .map_err(mcap_err)?;
+        let z0 = run.pose.first().map_or(0.0, |p| p.translation.vector.z);
+        let mut out = Writer::default();
+        for (k, t) in run.t_s.iter().enumerate() {
+            let (lift, pitch) = (run.lift_n[k], run.pitch_rad[k]);
+            let seq = k as u32;
+            for (j, cid) in [al, ar].into_iter().enumerate() {
+                let msg = AeroMsg {
+                    lift_mn: lift[j] * 1e3,
+                    pitch_deg: to_deg(pitch[j]),
+                };
+                out.put(&mut w, cid, seq, *t, &msg)?;
+            }
+            let p = run.pose[k];
+            let (roll, pitch_b, yaw) = p.rotation.euler_angles();
+            let tilt = (p.rotation * nalgebra::Vector3::z())
+                .z
+                .clamp(-1.0, 1.0)
+                .acos();
+            let (v, om, fd) = (run.velocity[k], run.omega[k], run.damper_force_n[k]);
+            let pos = p.translation.vector;
+            let msg = FlightBodyMsg {
+                x_mm: pos.x * 1e3,
+                y_mm: pos.y * 1e3,
+                height_mm: (pos.z - z0) * 1e3,
+                vz_mm_s: v.z * 1e3,
+                roll_deg: to_deg(roll),
+                pitch_deg: to_deg(pitch_b),
+                yaw_deg: to_deg(yaw),
+                tilt_deg: to_deg(tilt),
+                wx_deg_s: to_deg(om.x),
+                wy_deg_s: to_deg(om.y),
+                wz_deg_s: to_deg(om.z),
+                lift_mn: (lift[0] + lift[1]) * 1e3,
+                damper_fx_mn: fd.x * 1e3,
+                damper_fy_mn: fd.y * 1e3,
+            };
+            out.put(&mut w, bid, seq, *t, &msg)?;
+            let q = p.rotation.quaternion();
+            let tns = ns(*t);
+            let tf = FrameTransform {
+                timestamp: Stamp {
+                    sec: tns / 1_000_000_000,
+                    nsec: tns % 1_000_000_000,
+                },
+                parent_frame_id: "world",
+                child_frame_id: "body",
+                translation: Xyz {
+                    x: pos.x,
+                    y: pos.y,
+                    z: pos.z,
+                },
+                rotation: Xyzw {
+                    x: q.i,
+                    y: q.j,
+                    z: q.k,
+                    w: q.w,
+                },
+            };
+            out.put(&mut w, tid, seq, *t, &tf)?;
         }
         w.finish().map_err(mcap_err)?;
         Ok(())

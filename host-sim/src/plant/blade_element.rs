@@ -426,6 +426,102 @@ impl QuasiSteady {
     }
 }
 
+/// Where a wing's aerodynamic force acts (SI): the spanwise centre of pressure of the
+/// quasi-steady forces and the chord that scales the chordwise one.
+///
+/// Lift and drag per element both go as `c r²`, so their resultant acts at the radius
+/// `r_cp = S₃/S₂` (their moment about the stroke axis over the force), whatever `α`;
+/// chordwise it sits `x̂_cp(α) c̄` behind the leading edge, `c̄ = H₂/S₂` the `c r²`-weighted
+/// chord ([`centre_of_pressure`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureCentre {
+    /// `r_cp = S₃/S₂` (m).
+    pub radius: f64,
+    /// `c̄ = H₂/S₂` (m).
+    pub chord: f64,
+}
+
+impl BladeElementWing {
+    /// The wing's [`PressureCentre`] (zeros for a wing of no area).
+    #[must_use]
+    pub fn pressure_centre(&self) -> PressureCentre {
+        let m = self.moments();
+        if m.s2 > 0.0 {
+            PressureCentre {
+                radius: m.s3 / m.s2,
+                chord: m.h2 / m.s2,
+            }
+        } else {
+            PressureCentre {
+                radius: 0.0,
+                chord: 0.0,
+            }
+        }
+    }
+}
+
+/// One wing's aerodynamic load in its stroke frame (SI): `z` the stroke axis (the lift's
+/// direction), `x` the span at `φ = 0`, `φ` right-handed about `z`; the moment is about the
+/// hinge point on the stroke axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StrokeLoad {
+    /// Force on the wing (N).
+    pub force: [f64; 3],
+    /// Moment of that force about the stroke-frame origin (N·m).
+    pub moment: [f64; 3],
+}
+
+impl StrokeLoad {
+    /// The quasi-steady load of a wing at stroke angle `phi` moving at `omega` (rad/s), with
+    /// lift `lift` and drag `drag` (N, magnitudes: [`QuasiSteady::lift`] and
+    /// [`QuasiSteady::drag_torque`]`/ r_cp`, or their means over a step) and the air
+    /// arriving at the centre of pressure from above at `climb` (m/s along `+z` of the
+    /// wing's own motion: a climbing or rolling-up wing).
+    ///
+    /// The span is `ŝ = (cos φ, sin φ, 0)`, the blade moves along `ê = sign(φ') ẑ × ŝ` at
+    /// `U = r_cp |φ'|`. The climb tilts the relative wind by the inflow angle
+    /// `λ = atan2(climb, U)`: lift `L (cos λ ẑ − sin λ ê)` normal to it, drag
+    /// `−D (cos λ ê + sin λ ẑ)` along it (the angle of attack's change `−λ` is neglected:
+    /// `C_L` is flat near the 45° stop, `dC_L/dα` = 0.08 /rad there). The force acts at
+    /// `r_cp ŝ + x̂_cp(α) c̄ (−cos α ê − sin α ẑ)` (the chordwise centre of pressure on the
+    /// pitched chord, the trailing edge below and behind the leading edge).
+    #[must_use]
+    #[allow(clippy::too_many_arguments)]
+    pub fn at(
+        cp: &PressureCentre,
+        alpha: f64,
+        lift: f64,
+        drag: f64,
+        phi: f64,
+        omega: f64,
+        climb: f64,
+    ) -> StrokeLoad {
+        let (sp, cph) = phi.sin_cos();
+        let sgn = if omega < 0.0 { -1.0 } else { 1.0 };
+        let e = [-sp * sgn, cph * sgn];
+        let u = cp.radius * omega.abs();
+        let lam = climb.atan2(u);
+        let (sl, cl) = lam.sin_cos();
+        // Horizontal part along ê and vertical part.
+        let fe = -lift * sl - drag * cl;
+        let fz = lift * cl - drag * sl;
+        let force = [fe * e[0], fe * e[1], fz];
+        let xc = centre_of_pressure(alpha) * cp.chord;
+        let (sa, ca) = alpha.sin_cos();
+        let p = [
+            cp.radius * cph - xc * ca * e[0],
+            cp.radius * sp - xc * ca * e[1],
+            -xc * sa,
+        ];
+        let moment = [
+            p[1] * force[2] - p[2] * force[1],
+            p[2] * force[0] - p[0] * force[2],
+            p[0] * force[1] - p[1] * force[0],
+        ];
+        StrokeLoad { force, moment }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -609,5 +705,54 @@ mod tests {
         assert!(b.s2 < a.s2 && b.s3 < a.s3 && b.area > 0.5 * a.area);
         assert!(half.chord_at(w.root_offset + 0.6 * w.length) == 0.0);
         assert!(half.chord_at(w.root_offset + 0.4 * w.length) > 0.9 * w.chord);
+    }
+    // The stroke-frame load against its definitions: without climb the force is L ẑ − D ê,
+    // its moment about the stroke axis is −D r_cp sign(φ') = −τ_aero (the drag torque the
+    // stroke equation sees, exactly), and the lift's moment about the span-normal
+    // horizontal axis is L r_cp.
+    #[test]
+    fn stroke_load_matches_the_drag_torque_and_lift() {
+        let w = wing(Planform::Elliptic);
+        let a = w.aero();
+        let cp = w.pressure_centre();
+        let m = w.moments();
+        assert!(rel(cp.radius, m.s3 / m.s2) < 1e-15);
+        for (phi, omega) in [(0.3, 150.0), (-0.7, -120.0), (1.1, 40.0)] {
+            let alpha = a.angle_of_attack(omega);
+            let lift = a.lift(omega);
+            let drag = a.drag_torque(omega).abs() / cp.radius;
+            let l = StrokeLoad::at(&cp, alpha, lift, drag, phi, omega, 0.0);
+            assert!(rel(l.force[2], lift) < 1e-12);
+            let horiz = (l.force[0].powi(2) + l.force[1].powi(2)).sqrt();
+            assert!(rel(horiz, drag) < 1e-12);
+            // Drag opposes the blade velocity (−sin φ, cos φ)·φ'.
+            let v = [-phi.sin() * omega, phi.cos() * omega];
+            assert!(l.force[0] * v[0] + l.force[1] * v[1] < 0.0);
+            assert!(rel(l.moment[2], -a.drag_torque(omega)) < 1e-9, "{phi}");
+            // Lift about the horizontal axis ŝ × ẑ... the moment's horizontal part has
+            // magnitude ≥ L r_cp (the chordwise offset adds the drag's moment).
+            let mh = l.moment[0] * phi.sin() - l.moment[1] * phi.cos();
+            assert!(
+                rel(mh, lift * cp.radius) < 1e-9,
+                "{mh} vs {}",
+                lift * cp.radius
+            );
+        }
+    }
+
+    // Climb tilts the force back by λ: the vertical force falls to L cos λ − D sin λ, the
+    // magnitude √(L² + D²) is kept.
+    #[test]
+    fn climb_tilts_the_force() {
+        let w = wing(Planform::Rectangular);
+        let cp = w.pressure_centre();
+        let (lift, drag, omega) = (0.05, 0.045, 150.0);
+        let u = cp.radius * omega;
+        let climb = 1.0;
+        let lam = (climb / u).atan();
+        let l = StrokeLoad::at(&cp, 0.8, lift, drag, 0.2, omega, climb);
+        assert!(rel(l.force[2], lift * lam.cos() - drag * lam.sin()) < 1e-12);
+        let norm = l.force.iter().map(|f| f * f).sum::<f64>().sqrt();
+        assert!(rel(norm, (lift * lift + drag * drag).sqrt()) < 1e-12);
     }
 }

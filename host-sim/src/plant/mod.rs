@@ -14,8 +14,10 @@
 
 pub mod adc;
 pub mod blade_element;
+pub mod body;
 pub mod contact;
 pub mod coupling;
+pub mod dampers;
 pub mod fidelity;
 pub mod force_sensor;
 pub mod hold;

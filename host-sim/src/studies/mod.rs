@@ -20,6 +20,7 @@
 pub mod calibrate;
 pub mod collision;
 pub mod damage;
+pub mod flight;
 pub mod identify;
 pub mod inertia_beam;
 pub mod inertia_ratio;

@@ -1,0 +1,622 @@
+//! Paper Fig. 7A–D and Fig. 1F: one free flight of the robot in open air, and a hand
+//! catching it in flight.
+//!
+//! Generalises [`crate::studies::trackway`]: two complete wing loops (each its own motor,
+//! bridge, ADC and dsa-core `Controller`, the crossed strings between the shafts) advance
+//! one PWM period at a time; after each period each wing's period-mean aerodynamic force
+//! and moment ([`StrokeLoad`], from its lift impulse and drag torque over the period) act
+//! on the 6-DoF body of [`crate::plant::body`] with the two air dampers of
+//! [`crate::plant::dampers`], gravity, and the reaction of the wing's and rotor's angular
+//! momentum about the stroke axis (`−(I_wing + I_m/N) Δφ'/T`, PHYSICS-NOTES §6: the
+//! reflected rotor inertia `I_m` is not world angular momentum, the rotor's own is
+//! `I_m/N`). The model, its numbers and their sources: `docs/freeflight.md`.
+//!
+//! The body is held at its release pose until `flight.release_s` (the wings start as on
+//! the trackway: the right wing at `−φ₀`), then flies for `flight.duration_s`. A hand catch
+//! (`catch.*`) holds the body where it is, and with `flight.catch_holds =
+//! "body_and_wings"` both wings too (each wing loop's own catch event); released, the
+//! body flies on from rest.
+//!
+//! Outcome (after the release, first failure wins): tilt beyond `flight.tip_over_deg` is
+//! [`FlightOutcome::TipOver`]; the centre of mass farther than `flight.escape_radius_mm`
+//! from the cage axis is [`FlightOutcome::Escape`]; below the release height after
+//! `flight.sinking_after_s` is [`FlightOutcome::Sinking`]; none of these and the top
+//! (`flight.top_height_mm` above the release height) reached is
+//! [`FlightOutcome::Success`]; the top never reached is sinking too.
+
+use std::time::Instant;
+
+use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+use crate::config::params::{CatchHolds, DamperModel, WingModel, KEY};
+use crate::config::scenario::{Fidelity, Scenario};
+use crate::error::SimError;
+use crate::plant::blade_element::{PressureCentre, QuasiSteady, StrokeLoad};
+use crate::plant::body::{pose, BodyState, Part, RigidBody};
+use crate::plant::coupling::Side;
+use crate::plant::dampers::{Damper, Dampers};
+use crate::plant::trackway::G;
+use crate::plant::wing::{Aero, Load, MechState};
+use crate::plant::Plant;
+use crate::sim::run::check_finite;
+use crate::sim::{Run, RunOptions, ScenarioLoop, Summary};
+
+/// Release conditions of one flight (SI, world frame z up, origin at the cage centre on
+/// the floor).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Release {
+    /// Centre of mass, world x (m).
+    pub x_m: f64,
+    /// Centre of mass, world y (m).
+    pub y_m: f64,
+    /// Yaw about world z (rad).
+    pub yaw_rad: f64,
+    /// Roll about the body's x (rad).
+    pub roll_rad: f64,
+    /// Pitch about the body's y (rad).
+    pub pitch_rad: f64,
+}
+
+/// How a flight ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlightOutcome {
+    /// Reached the top and stayed airborne, upright and inside, to the end.
+    Success,
+    /// Tilted beyond `flight.tip_over_deg`.
+    TipOver,
+    /// Below the release height after `flight.sinking_after_s`, or never reached the top.
+    Sinking,
+    /// Left the cage horizontally (`flight.escape_radius_mm`).
+    Escape,
+}
+
+/// What one flight produced (mm, deg, s from the release, mN).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FlightSummary {
+    /// The outcome.
+    pub outcome: FlightOutcome,
+    /// When the outcome's failure happened (s after the release; `null` for a success or a
+    /// flight that never reached the top).
+    pub failure_time_s: Option<f64>,
+    /// First time the centre of mass is `flight.top_height_mm` above its release height
+    /// (s after the release; `null` if never).
+    pub top_time_s: Option<f64>,
+    /// Highest rise of the centre of mass above its release height (mm).
+    pub max_height_mm: f64,
+    /// Rise at the end of the flight (mm).
+    pub final_height_mm: f64,
+    /// Rise 1 s after the release (mm; the paper's open-air "≈ 50 cm within 1 s").
+    pub climb_mm_in_1s: f64,
+    /// Largest tilt from the vertical after the release (°).
+    pub max_tilt_deg: f64,
+    /// Largest horizontal distance from the cage axis (mm).
+    pub max_radius_mm: f64,
+    /// Mean yaw rate about world z over the flight (°/s; the paper's "continuous yaw").
+    pub mean_yaw_rate_deg_per_s: f64,
+    /// Both wings' vertical (stroke-axis) force, mean over the flight (mN).
+    pub lift_mn: f64,
+    /// Left wing's lift over the flight (mN).
+    pub left_lift_mn: f64,
+    /// Right wing's lift over the flight (mN).
+    pub right_lift_mn: f64,
+    /// Robot weight `m g` (mN).
+    pub weight_mn: f64,
+    /// Robot mass from the parts list (g).
+    pub mass_g: f64,
+    /// Release conditions.
+    pub release: Release,
+    /// Left wing (wing 1).
+    pub left: Summary,
+    /// Right wing.
+    pub right: Summary,
+}
+
+/// A finished flight.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlightRun {
+    /// The base scenario.
+    pub scenario: Scenario,
+    /// Summary.
+    pub summary: FlightSummary,
+    /// Period end times (s from the start of the run; empty unless recorded).
+    pub t_s: Vec<f64>,
+    /// Body pose at each period end (empty unless recorded).
+    pub pose: Vec<Isometry3<f64>>,
+    /// Body velocity (world, m/s) at each period end (empty unless recorded).
+    pub velocity: Vec<Vector3<f64>>,
+    /// Body angular velocity (body frame, rad/s) at each period end (empty unless
+    /// recorded).
+    pub omega: Vec<Vector3<f64>>,
+    /// Each wing's period-mean force along its stroke axis `[left, right]` (N; empty
+    /// unless recorded).
+    pub lift_n: Vec<[f64; 2]>,
+    /// Each wing's passive pitch at the period end `[left, right]` (rad; empty unless
+    /// recorded).
+    pub pitch_rad: Vec<[f64; 2]>,
+    /// The dampers' force on the body (body frame, N; empty unless recorded).
+    pub damper_force_n: Vec<Vector3<f64>>,
+    /// The time the flight starts, `flight.release_s` (s).
+    pub release_s: f64,
+    /// Left wing.
+    pub left: Run,
+    /// Right wing.
+    pub right: Run,
+}
+
+/// The robot as the flight loop sees it (SI, body frame: origin at the centre of mass).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Airframe {
+    /// Mass and inertia from the parts list.
+    pub body: RigidBody,
+    /// The wing hinges' stroke-frame origins `[left, right]` (on the stroke axes, in the
+    /// stroke plane; m).
+    pub hinge: [Vector3<f64>; 2],
+    /// Span direction at `φ = 0` `[left, right]`: the left wing points to `−x`, the right
+    /// to `+x`; both stroke axes are `+z`, `φ` right-handed about it (so symmetric flapping
+    /// is `φ_left = −φ_right`, as in [`crate::plant::coupling`]).
+    pub zero: [Vector3<f64>; 2],
+    /// The dampers (`None`: `damper.model = "none"`).
+    pub dampers: Option<Dampers>,
+    /// Distance from the centre of mass down to the body's lowest point (the lower damper's
+    /// bottom edge; m).
+    pub foot: f64,
+    /// Angular momentum per stroke speed about the stroke axis of one wing's moving parts,
+    /// `I_wing + I_m/N` (kg·m²).
+    pub rotor_coupling: f64,
+    /// Where the wing's force acts.
+    pub pressure_centre: PressureCentre,
+}
+
+impl Airframe {
+    /// The airframe of a scenario's `body.*`, `damper.*` and wing keys.
+    pub fn of(s: &Scenario) -> Result<Airframe, SimError> {
+        let (b, d) = (s.body(), s.damper());
+        let wing = s.blade_element_wing();
+        let half = s.coupling().half_spacing;
+        let zs = b.stroke_plane;
+        let len = wing.remaining_length();
+        let m_w = wing.mass();
+        let r_w = wing.root_offset + 0.5 * len;
+        let rod = m_w * len * len / 12.0;
+        // The two crossed sails of one damper, each of half its mass.
+        let (w, h) = (d.sail_width, d.sail_height);
+        let sail = |m: f64| {
+            let own_xy = 0.5 * m * ((w * w + h * h) / 12.0 + h * h / 12.0);
+            Vector3::new(own_xy, own_xy, m * w * w / 12.0)
+        };
+        let mut parts = vec![
+            Part::solid_box(
+                b.chassis_mass,
+                Vector3::zeros(),
+                Vector3::new(b.chassis_width, b.chassis_depth, b.chassis_height),
+            ),
+            Part::point(b.motor_mass, Vector3::new(-half, 0.0, 0.0)),
+            Part::point(b.motor_mass, Vector3::new(half, 0.0, 0.0)),
+            Part::rod_z(b.spine_mass, Vector3::zeros(), b.height),
+        ];
+        for sign in [-1.0, 1.0] {
+            parts.push(Part {
+                mass: m_w,
+                position: Vector3::new(sign * (half + r_w), 0.0, zs),
+                own_inertia: Vector3::new(0.0, rod, rod),
+            });
+            parts.push(Part {
+                mass: d.mass,
+                position: Vector3::new(0.0, 0.0, sign * d.offset),
+                own_inertia: sail(d.mass),
+            });
+        }
+        let body = RigidBody::from_parts(&parts).ok_or_else(|| {
+            SimError::invalid(
+                KEY.body.chassis_g,
+                s.params().body.chassis_g,
+                "the parts list must have a positive mass and a non-singular inertia",
+            )
+        })?;
+        let com = body.centre_of_mass;
+        let hinge = [
+            Vector3::new(-half, 0.0, zs) - com,
+            Vector3::new(half, 0.0, zs) - com,
+        ];
+        let tip = half + wing.root_offset + len;
+        let disk = d.disk_stroke * tip * tip;
+        let stroke_z = zs - com.z;
+        let damper = |z: f64| Damper {
+            z: z - com.z,
+            sail_area: w * h,
+            inflow: Dampers::inflow_factor(z - com.z - stroke_z, disk),
+        };
+        let dampers = (d.model != DamperModel::None).then(|| Dampers {
+            upper: damper(d.offset),
+            lower: damper(-d.offset),
+            normal_coefficient: d.normal_coefficient,
+            air_density: s.wing().air_density,
+            disk_area: disk,
+            induced_flow: d.model == DamperModel::Induced,
+        });
+        let foot = (d.offset + 0.5 * h).max(0.5 * b.height) + com.z;
+        let rotor_coupling = wing.inertia().total() + s.motor().inertia / s.motor().gear_ratio;
+        Ok(Airframe {
+            body,
+            hinge,
+            zero: [-Vector3::x(), Vector3::x()],
+            dampers,
+            foot,
+            rotor_coupling,
+            pressure_centre: wing.pressure_centre(),
+        })
+    }
+
+    /// Wing `i`'s stroke-frame → body-frame rotation (columns: zero direction, `z × zero`,
+    /// `z`).
+    #[must_use]
+    pub fn stroke_frame(&self, i: usize) -> Matrix3<f64> {
+        let x = self.zero[i];
+        let z = Vector3::z();
+        Matrix3::from_columns(&[x, z.cross(&x), z])
+    }
+}
+
+/// The two wings' scenarios `(left, right)` of a flight scenario: as on the trackway
+/// ([`crate::studies::trackway::wing_scenarios`]), lasting `flight.release_s +
+/// flight.duration_s`, with the catch kept on the wings only for `flight.catch_holds =
+/// "body_and_wings"`.
+pub fn wing_scenarios(s: &Scenario) -> Result<(Scenario, Scenario), SimError> {
+    if s.params().wing.model != WingModel::BladeElement {
+        return Err(SimError::invalid(
+            KEY.wing.model,
+            "\"lumped\"",
+            "must be \"blade_element\" in flight (the lumped wing has no lift)",
+        ));
+    }
+    let (mut l, mut r) = crate::studies::trackway::wing_scenarios(s)?;
+    let f = &s.params().flight;
+    let total = f.release_s + f.duration_s;
+    let holds_wings = f.catch_holds == CatchHolds::BodyAndWings;
+    let window = s.params().sim.analysis_window_s.min(total);
+    for w in [&mut l, &mut r] {
+        w.edit(|q| {
+            q.sim.duration_s = total;
+            q.sim.analysis_window_s = window;
+            if !holds_wings {
+                q.catch.t_on_s = 600.0;
+                q.catch.t_off_s = 600.0;
+            }
+        })?;
+        w.check_consistency()?;
+    }
+    Ok((l, r))
+}
+
+/// Runs one flight of a scenario from `release`.
+pub fn simulate_flight(
+    s: &Scenario,
+    release: &Release,
+    opts: &RunOptions<'_>,
+) -> Result<FlightRun, SimError> {
+    for (v, name) in [
+        (release.x_m, "release.x_m"),
+        (release.y_m, "release.y_m"),
+        (release.yaw_rad, "release.yaw_rad"),
+        (release.roll_rad, "release.roll_rad"),
+        (release.pitch_rad, "release.pitch_rad"),
+    ] {
+        if !v.is_finite() {
+            return Err(SimError::invalid(name, v, "must be a finite number"));
+        }
+    }
+    let (ls, rs) = wing_scenarios(s)?;
+    match s.fidelity() {
+        Fidelity::Averaged => fly(
+            s,
+            release,
+            &ls,
+            &rs,
+            ls.averaged_plant(),
+            rs.averaged_plant(),
+            opts,
+        ),
+        Fidelity::Switching => fly(
+            s,
+            release,
+            &ls,
+            &rs,
+            ls.switching_plant(),
+            rs.switching_plant(),
+            opts,
+        ),
+    }
+}
+
+/// One wing's load on the body over a period: force and torque about the centre of mass
+/// (body frame), and its force along the stroke axis (N).
+#[allow(clippy::too_many_arguments)]
+fn wing_load(
+    af: &Airframe,
+    i: usize,
+    qs: &QuasiSteady,
+    lift: f64,
+    a0: MechState,
+    a1: MechState,
+    v_body: &Vector3<f64>,
+    omega: &Vector3<f64>,
+    period: f64,
+) -> (Vector3<f64>, Vector3<f64>, f64) {
+    let cp = &af.pressure_centre;
+    let phi = 0.5 * (a0.phi + a1.phi);
+    let w = 0.5 * (a0.omega + a1.omega);
+    let drag = if cp.radius > 0.0 {
+        0.5 * (qs.drag_torque(a0.omega).abs() + qs.drag_torque(a1.omega).abs()) / cp.radius
+    } else {
+        0.0
+    };
+    let rs = af.stroke_frame(i);
+    // The centre of pressure's own velocity from the body's motion, along the stroke axis.
+    let span = rs * Vector3::new(phi.cos(), phi.sin(), 0.0);
+    let p = af.hinge[i] + span * cp.radius;
+    let climb = (v_body + omega.cross(&p)).z;
+    let l = StrokeLoad::at(cp, qs.angle_of_attack(w), lift, drag, phi, w, climb);
+    let f = rs * Vector3::from(l.force);
+    let m = rs * Vector3::from(l.moment) + af.hinge[i].cross(&f);
+    // The wing's and rotor's angular momentum about the stroke axis: its change is a
+    // reaction torque on the body.
+    let reaction = rs
+        * Vector3::new(
+            0.0,
+            0.0,
+            -af.rotor_coupling * (a1.omega - a0.omega) / period,
+        );
+    (f, m + reaction, f.z)
+}
+
+#[allow(clippy::too_many_lines)]
+fn fly<P: Plant>(
+    s: &Scenario,
+    release: &Release,
+    ls: &Scenario,
+    rs: &Scenario,
+    lp: P,
+    rp: P,
+    opts: &RunOptions<'_>,
+) -> Result<FlightRun, SimError> {
+    let af = Airframe::of(s)?;
+    let f = s.flight();
+    let strings = s.strings();
+    let (lm, rm) = (ls.mechanics(), rs.mechanics());
+    let qs = match lm.aero {
+        Aero::BladeElement(q) => q,
+        Aero::Lumped => {
+            return Err(SimError::invalid(
+                KEY.wing.model,
+                "\"lumped\"",
+                "must be \"blade_element\"",
+            ))
+        }
+    };
+    let mut l = ScenarioLoop::new(ls, lp, opts.record)?;
+    let mut r = ScenarioLoop::new(rs, rp, opts.record)?;
+    let n = l.n_periods;
+    let period = s.period_s();
+    let k_release = (f.release / period).round() as u64;
+    let k_1s = k_release + (1.0 / period).round() as u64;
+    let k_sink = k_release + (f.sinking_after / period).round() as u64;
+    let catch = s
+        .catch_event()
+        .map(|(_, on, off)| ((on / period).round() as u64, (off / period).round() as u64));
+    let mass = af.body.mass;
+    let gravity = Vector3::new(0.0, 0.0, -mass * G);
+    let tilt0 = UnitQuaternion::from_euler_angles(release.roll_rad, release.pitch_rad, 0.0);
+    let z0 = af.foot * (tilt0 * Vector3::z()).z.max(0.0);
+    let start = pose(
+        release.x_m,
+        release.y_m,
+        z0,
+        release.roll_rad,
+        release.pitch_rad,
+        release.yaw_rad,
+    );
+    let mut st = BodyState::at_rest(start);
+    let mut held_at = start;
+    let lag = s.damper().inflow_lag;
+    let mut thrust_f = 0.0;
+    let (mut imp_l, mut imp_r) = (0.0, 0.0);
+    let mut rec = Recording::default();
+    let (mut max_h, mut max_tilt, mut max_rad) = (0.0_f64, 0.0_f64, 0.0_f64);
+    let mut climb_1s = f64::NAN;
+    let mut top = None;
+    let mut failure: Option<(FlightOutcome, f64)> = None;
+    let mut lift_sum = [0.0; 2];
+    let mut yaw_unwrapped = 0.0;
+    let mut last_yaw = release.yaw_rad;
+    let started = Instant::now();
+    let progress_every = (n / 100).max(1);
+    for k in 0..n {
+        let (a0, b0) = (l.mech_state(), r.mech_state());
+        if let Some(c) = strings {
+            l.set_load(Load::Strings {
+                strings: c,
+                side: Side::Left,
+                other_phi: b0.phi + 0.5 * period * b0.omega,
+                other_omega: b0.omega,
+            });
+            r.set_load(Load::Strings {
+                strings: c,
+                side: Side::Right,
+                other_phi: a0.phi + 0.5 * period * a0.omega,
+                other_omega: a0.omega,
+            });
+        }
+        l.step(k);
+        r.step(k);
+        check_finite(l.mech_state(), k, period)?;
+        check_finite(r.mech_state(), k, period)?;
+        let (a1, b1) = (l.mech_state(), r.mech_state());
+        let (il, ir) = (l.ledger().mech.lift_impulse, r.ledger().mech.lift_impulse);
+        let (fl, fr) = ((il - imp_l) / period, (ir - imp_r) / period);
+        (imp_l, imp_r) = (il, ir);
+        let rot = st.pose.rotation;
+        let v_body = rot.inverse() * st.velocity;
+        let (f_l, t_l, z_l) = wing_load(&af, 0, &qs, fl, a0, a1, &v_body, &st.omega, period);
+        let (f_r, t_r, z_r) = wing_load(&af, 1, &qs, fr, b0, b1, &v_body, &st.omega, period);
+        let thrust = z_l + z_r;
+        thrust_f = if lag > 0.0 {
+            thrust_f + (thrust - thrust_f) * (period / lag).min(1.0)
+        } else {
+            thrust
+        };
+        let (f_d, t_d) = af
+            .dampers
+            .map_or((Vector3::zeros(), Vector3::zeros()), |d| {
+                d.load(&v_body, &st.omega, d.induced_velocity(thrust_f))
+            });
+        let caught = catch.is_some_and(|(on, off)| k >= on && k < off);
+        let held = k < k_release || caught;
+        if held {
+            if catch.is_some_and(|(on, _)| k == on) {
+                held_at = st.pose;
+            }
+            st = BodyState::at_rest(if k < k_release { start } else { held_at });
+        } else {
+            let force = rot * (f_l + f_r + f_d) + gravity;
+            let torque = t_l + t_r + t_d;
+            af.body.step(&mut st, &force, &torque, period);
+            floor(&af, &mut st);
+        }
+        if !(st.pose.translation.vector.iter().all(|x| x.is_finite())
+            && st.velocity.iter().all(|x| x.is_finite())
+            && st.omega.iter().all(|x| x.is_finite()))
+        {
+            return Err(SimError::NonFinite {
+                period: k,
+                time_s: (k + 1) as f64 * period,
+                phi: a1.phi,
+                omega: a1.omega,
+            });
+        }
+        let t = (k + 1) as f64 * period;
+        let p = st.pose.translation.vector;
+        let h = p.z - z0;
+        let yaw = st.pose.rotation.euler_angles().2;
+        let mut dy = yaw - last_yaw;
+        if dy > std::f64::consts::PI {
+            dy -= 2.0 * std::f64::consts::PI;
+        } else if dy < -std::f64::consts::PI {
+            dy += 2.0 * std::f64::consts::PI;
+        }
+        last_yaw = yaw;
+        if k >= k_release {
+            yaw_unwrapped += dy;
+            let tf = t - f.release;
+            let tilt = st.tilt();
+            let rad = p.x.hypot(p.y);
+            max_h = max_h.max(h);
+            max_tilt = max_tilt.max(tilt);
+            max_rad = max_rad.max(rad);
+            lift_sum[0] += z_l;
+            lift_sum[1] += z_r;
+            if k + 1 == k_1s {
+                climb_1s = h;
+            }
+            if top.is_none() && h >= f.top_height {
+                top = Some(tf);
+            }
+            if failure.is_none() {
+                if tilt > f.tip_over {
+                    failure = Some((FlightOutcome::TipOver, tf));
+                } else if rad > f.escape_radius {
+                    failure = Some((FlightOutcome::Escape, tf));
+                } else if k + 1 >= k_sink && h < 0.0 && !caught {
+                    failure = Some((FlightOutcome::Sinking, tf));
+                }
+            }
+        }
+        if opts.record {
+            rec.t_s.push(t);
+            rec.pose.push(st.pose);
+            rec.velocity.push(st.velocity);
+            rec.omega.push(st.omega);
+            rec.lift.push([z_l, z_r]);
+            rec.pitch.push([lm.pitch(a1.omega), rm.pitch(b1.omega)]);
+            rec.damper.push(f_d);
+        }
+        if let Some(p) = opts.progress {
+            if k % progress_every == 0 {
+                p(k as f64 / n as f64);
+            }
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let left = l.finish(ls, wall);
+    let right = r.finish(rs, wall);
+    let flown = n.saturating_sub(k_release).max(1) as f64;
+    let final_h = st.pose.translation.vector.z - z0;
+    let (outcome, failure_time_s) = match (failure, top) {
+        (Some((o, t)), _) => (o, Some(t)),
+        (None, Some(_)) => (FlightOutcome::Success, None),
+        (None, None) => (FlightOutcome::Sinking, None),
+    };
+    let summary = FlightSummary {
+        outcome,
+        failure_time_s,
+        top_time_s: top,
+        max_height_mm: max_h * 1e3,
+        final_height_mm: final_h * 1e3,
+        climb_mm_in_1s: if climb_1s.is_finite() {
+            climb_1s * 1e3
+        } else {
+            final_h * 1e3
+        },
+        max_tilt_deg: max_tilt.to_degrees(),
+        max_radius_mm: max_rad * 1e3,
+        mean_yaw_rate_deg_per_s: yaw_unwrapped.to_degrees() / (flown * period),
+        lift_mn: (lift_sum[0] + lift_sum[1]) / flown * 1e3,
+        left_lift_mn: lift_sum[0] / flown * 1e3,
+        right_lift_mn: lift_sum[1] / flown * 1e3,
+        weight_mn: mass * G * 1e3,
+        mass_g: mass * 1e3,
+        release: *release,
+        left: left.summary.clone(),
+        right: right.summary.clone(),
+    };
+    Ok(FlightRun {
+        scenario: s.clone(),
+        summary,
+        t_s: rec.t_s,
+        pose: rec.pose,
+        velocity: rec.velocity,
+        omega: rec.omega,
+        lift_n: rec.lift,
+        pitch_rad: rec.pitch,
+        damper_force_n: rec.damper,
+        release_s: f.release,
+        left,
+        right,
+    })
+}
+
+#[derive(Default)]
+struct Recording {
+    t_s: Vec<f64>,
+    pose: Vec<Isometry3<f64>>,
+    velocity: Vec<Vector3<f64>>,
+    omega: Vec<Vector3<f64>>,
+    lift: Vec<[f64; 2]>,
+    pitch: Vec<[f64; 2]>,
+    damper: Vec<Vector3<f64>>,
+}
+
+/// The open-air floor: an inelastic, sticking floor under the body's lowest point (the
+/// bottom of the lower damper, on the body axis). A body that reaches it stops there
+/// (velocity and angular velocity zeroed while it is pushed into it).
+fn floor(af: &Airframe, st: &mut BodyState) {
+    let foot = st.pose * nalgebra::Point3::new(0.0, 0.0, -af.foot);
+    if foot.z < 0.0 {
+        st.pose.translation.vector.z -= foot.z;
+        if st.velocity.z < 0.0 {
+            st.velocity = Vector3::zeros();
+            st.omega = Vector3::zeros();
+        }
+    }
+}
