@@ -11,6 +11,8 @@
 //! dsa-sim pair [SCENARIO.toml] [--set key=value]... [--out pair.mcap] [--json]
 //! dsa-sim inertia-ratio [SCENARIO.toml] --ratios 0.88,1,1.23 [--out fig5gh.csv]
 //! dsa-sim damage [SCENARIO.toml] --cuts 0,0.25,0.5 [--out fig6.csv]
+//! dsa-sim trials [SCENARIO.toml] --mode async|sync --n N [--seed S] [--json]
+//!             [--mcap-dir DIR] [--threads T]
 //! dsa-sim keys [--json]
 //! dsa-sim completions bash|zsh|fish|elvish|powershell
 //! ```
@@ -92,6 +94,10 @@ enum Cmd {
     /// dampers, both wings with their own controllers and the strings): outcome, climb,
     /// attitude.
     Fly(FlyArgs),
+    /// Paper Fig. 7F–H: N flights from randomised releases (paired between the drives by
+    /// the seed), in parallel: success rate with its Wilson 95 % interval, failures by
+    /// cause.
+    Trials(TrialsArgs),
     /// Convert a capture of the firmware's telemetry UART (raw bytes, docs/telemetry.md)
     /// into an MCAP log with the simulator's topics (`/left/...`, `/right/...`).
     TelemetryToMcap(TelemetryToMcapArgs),
@@ -241,6 +247,31 @@ struct FlyArgs {
     json: bool,
 }
 
+// `dsa-sim trials`.
+#[derive(Args)]
+struct TrialsArgs {
+    #[command(flatten)]
+    s: ScenarioArgs,
+    /// Drive of every trial: async (dSA) or sync (same as `--set sim.mode=...`).
+    #[arg(long)]
+    mode: String,
+    /// Number of trials (indices 0 .. N).
+    #[arg(long)]
+    n: u64,
+    /// Print one JSON object (every trial) instead of the human summary.
+    #[arg(long)]
+    json: bool,
+    /// Write each trial's flight as MCAP into this directory (`trial_0000.mcap`, ...).
+    #[arg(long)]
+    mcap_dir: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
 // `dsa-sim inertia-ratio`.
 #[derive(Args)]
 struct InertiaRatioArgs {
@@ -373,6 +404,7 @@ fn main() -> ExitCode {
         Cmd::Damage(a) => cmd_damage(a),
         Cmd::Trackway(a) => cmd_trackway(a),
         Cmd::Fly(a) => cmd_fly(a),
+        Cmd::Trials(a) => cmd_trials(a),
         Cmd::TelemetryToMcap(a) => cmd_telemetry_to_mcap(a),
         Cmd::Identify(a) => cmd_identify(a),
         Cmd::Tune(a) => cmd_tune(a),
@@ -767,6 +799,92 @@ fn cmd_fly(a: FlyArgs) -> CmdResult {
         sm.right_lift_mn,
         sm.weight_mn
     );
+    Ok(())
+}
+
+fn cmd_trials(a: TrialsArgs) -> CmdResult {
+    use dsa_sim::studies::trials::{mcap_name, parse_mode, run_trials, TrialOptions};
+    let mode = parse_mode("--mode", &a.mode)?;
+    dsa_sim::io::limits::check_trials("--n", a.n)?;
+    dsa_sim::io::limits::check_threads("--threads", a.threads)?;
+    let sc = a.s.load()?;
+    if let Some(dir) = &a.mcap_dir {
+        let io = |e: std::io::Error| SimError::Io {
+            path: dir.display().to_string(),
+            source: e,
+        };
+        std::fs::create_dir_all(dir).map_err(io)?;
+        for i in 0..a.n {
+            check_out(
+                Some(&dir.join(mcap_name(i))),
+                Partial::Appended,
+                &[a.s.scenario.as_deref()],
+            )?;
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| SimError::Request(e.to_string()))?;
+    let write = |d: &dsa_sim::studies::trials::TrialDraw,
+                 run: &dsa_sim::studies::flight::FlightRun| {
+        match &a.mcap_dir {
+            Some(dir) => {
+                dsa_sim::io::mcap_out::write_flight_mcap(run, &dir.join(mcap_name(d.index)))
+            }
+            None => Ok(()),
+        }
+    };
+    let pb = bar(a.n, a.quiet || a.json, "flying");
+    let cb = |k: usize| pb.set_position(k as u64);
+    let t0 = std::time::Instant::now();
+    let rep = pool.install(|| {
+        run_trials(
+            &sc,
+            mode,
+            a.n,
+            &TrialOptions {
+                record: a.mcap_dir.is_some(),
+                on_flight: Some(&write),
+                progress: Some(&cb),
+            },
+        )
+    });
+    pb.finish_and_clear();
+    let rep = rep?;
+    let wall = t0.elapsed().as_secs_f64();
+    if a.json {
+        return print_json(&rep, SimError::Request);
+    }
+    let pct = |x: f64| 100.0 * x;
+    outln!(
+        "trials        {} × {} ({}, seed {})",
+        rep.n,
+        rep.mode,
+        rep.scenario,
+        rep.seed
+    );
+    outln!(
+        "success       {}/{} = {:.1} %, Wilson 95 % [{:.1}, {:.1}] %",
+        rep.successes,
+        rep.n,
+        pct(rep.success_rate),
+        pct(rep.wilson95[0]),
+        pct(rep.wilson95[1])
+    );
+    outln!(
+        "failures      tip_over {}, sinking {}, escape {}",
+        rep.failures.tip_over,
+        rep.failures.sinking,
+        rep.failures.escape
+    );
+    outln!(
+        "wall time     {wall:.2} s ({:.3} s per flight)",
+        wall / rep.n as f64
+    );
+    if let Some(dir) = &a.mcap_dir {
+        outln!("logs          {}/trial_*.mcap", dir.display());
+    }
     Ok(())
 }
 

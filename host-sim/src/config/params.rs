@@ -20,7 +20,7 @@
 //! assert_eq!(p.estimator.blanking_us, 20.0);
 //! assert_eq!(Si::of(&p).estimator.blanking, 20.0 * 1e-6);
 //! assert_eq!(KEY.dsa.r3_per_s, "dsa.r3_per_s");
-//! assert_eq!(KEYS.len(), 139);
+//! assert_eq!(KEYS.len(), 142);
 //! ```
 
 use dsa_core::controller::Mode;
@@ -556,6 +556,16 @@ declare_keys! {
             "after the release, the time from which being below the release height is sinking";
         catch_holds: choice CatchHolds = "body_and_wings", choice::<CatchHolds>() => catch_holds,
             "what the catch.* event holds in flight: the body and both wings, or the body alone";
+    }
+    /// The randomised releases of `dsa-sim trials` (paper Fig. 7F–H; docs/freeflight.md
+    /// "Trials"): trial `i` of seed `sim.seed` draws its release from these spreads.
+    trials: TrialsKeys, TrialsSi, TrialsNames {
+        yaw_sector_deg: real f64 = 60.0, pos(360.0) => yaw_sector * DEGREE,
+            "release yaw uniform over [0, this): the hexagonal cage repeats every 60° (paper Fig. 7E), so 60° covers every orientation of the robot among the poles";
+        offset_radius_mm: real f64 = 10.0, real(0.0, 1000.0) => offset_radius * MILLI,
+            "release x/y uniform over a disk of this radius about the cage axis (chosen: a hand release near the centre; the paper says only \"released from the bottom of the cage\")";
+        tilt_sd_deg: real f64 = 2.0, real(0.0, 30.0) => tilt_sd * DEGREE,
+            "release roll and pitch each normal with this standard deviation (chosen: a hand-held release, docs/freeflight.md \"Trials\")";
     }
 }
 

@@ -42,7 +42,7 @@ use crate::config::params::{
     spec, AdcSi, AveragedModel, BodySi, BridgeSi, CalibrationForm, CalibrationSi, ControlSi,
     CouplingSi, DamperSi, DsaDiscretization, DsaSi, EstimatorMethod, EstimatorSi, FlightSi,
     MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params, RlCompensationMode, SensorSi,
-    Si, SimSi, Strings, SyncSi, TrackwaySi, WingModel, WingPlanform, WingSi, KEY, KEYS,
+    Si, SimSi, Strings, SyncSi, TrackwaySi, TrialsSi, WingModel, WingPlanform, WingSi, KEY, KEYS,
 };
 use crate::config::units::{MICRO, MILLI, NANO};
 use crate::error::SimError;
@@ -837,6 +837,7 @@ section_accessors!(
     body: BodySi,
     damper: DamperSi,
     flight: FlightSi,
+    trials: TrialsSi,
 );
 
 #[cfg(test)]

@@ -7,6 +7,7 @@
 //! | telemetry capture file | [`MAX_CAPTURE_BYTES`] (256 MiB) | [`read_limited`] in `capture_file_to_mcap` |
 //! | (μ, r3) sweep grid | [`crate::studies::sweep::MAX_POINTS`] points | `sweep`, and Python's `sweep` before building the grid |
 //! | worker threads (Python's `threads=`) | 1 to [`MAX_THREADS`] | [`check_threads`] |
+//! | Monte Carlo flights (`dsa-sim trials --n`, Python's `trials(n=)`) | 1 to [`MAX_TRIALS`] | [`check_trials`] |
 //!
 //! A regular file larger than its limit is refused from its size, without reading it; any
 //! other input (a pipe, a device such as `/dev/zero`) is read through
@@ -85,6 +86,36 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, SimE
         return Err(too_large(path, what, limit));
     }
     Ok(bytes)
+}
+
+/// Most flights one `dsa-sim trials` call runs: 10 000, far above the paper's 12 per drive
+/// and the ≥ 100 of the long runs; at ≈ 0.1 s of one core per 4 s flight that is about 10
+/// minutes on this repository's 2-core machine (docs/freeflight.md "Trials"). With
+/// `--mcap-dir` each trial writes a log of a few MB.
+pub const MAX_TRIALS: u64 = 10_000;
+
+/// A number of trials `n` checked against 1 ..= [`MAX_TRIALS`]; the error names the
+/// argument `name` and the allowed range.
+///
+/// ```
+/// use dsa_sim::io::limits::check_trials;
+///
+/// assert!(check_trials("--n", 12).is_ok());
+/// assert_eq!(
+///     check_trials("--n", 0).unwrap_err().to_string(),
+///     "--n = 0: must be an integer in [1, 10000]"
+/// );
+/// ```
+pub fn check_trials(name: &str, n: u64) -> Result<(), SimError> {
+    if (1..=MAX_TRIALS).contains(&n) {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            name,
+            n,
+            format!("must be an integer in [1, {MAX_TRIALS}]"),
+        ))
+    }
 }
 
 /// `threads` (`None`: one per core) checked against 1 ..= [`MAX_THREADS`]; the error

@@ -10,6 +10,8 @@
 //! - [`inertia_ratio`]: two wings of unequal inertia (Fig. 5G,H).
 //! - [`damage`]: wing damage, dSA against an untuned synchronous drive (Fig. 6C,D).
 //! - [`trackway`]: the robot on the vertical trackway, two wings lifting a body (Fig. 6B,E).
+//! - [`trials`]: Monte Carlo flights in the cage, paired between the drives, with Wilson
+//!   intervals (Fig. 7F–H).
 //! - [`calibrate`](mod@calibrate): the back-EMF → speed calibration run and its monotone
 //!   fit (a QP solved with Clarabel; Methods).
 //! - [`identify`]: wing and motor parameters from a log (constrained least squares with
@@ -28,4 +30,5 @@ pub mod pair;
 pub mod stability;
 pub mod sweep;
 pub mod trackway;
+pub mod trials;
 pub mod tune;
