@@ -7,7 +7,7 @@ fi
 # shellcheck disable=SC1091
 source "$VENV/bin/activate"
 STAMP="$VENV/.dsa-wing-deps"
-DEPS="maturin>=1.9.4,<2 numpy scipy matplotlib pytest hypothesis mcap pandas xarray nbclient nbformat ipykernel"
+DEPS="maturin>=1.9.4,<2 numpy scipy matplotlib pytest hypothesis mcap pandas xarray nbclient nbformat ipykernel dask distributed"
 if [ ! -f "$STAMP" ] || [ "$(cat "$STAMP")" != "$DEPS" ]; then
     python -m pip install --quiet --upgrade pip
     # shellcheck disable=SC2086

@@ -31,4 +31,4 @@ bash python/demo_figure.sh
 
 echo
 echo "logs: out/nominal.mcap, out/nominal_switching.mcap (Foxglove layout: docs/foxglove-layout.json)"
-echo "figures: out/fig3ab.png, fig3cd.png, fig3f.png, fig4.png, fig5ef.png, fig5gh.png, fig6cd.png, fig6be.png, drive_gain.png"
+echo "figures: out/fig3ab.png, fig3cd.png, fig3f.png, fig4.png, fig5ef.png, fig5gh.png, fig6cd.png, fig6be.png, fig7.png, drive_gain.png"

@@ -7,10 +7,10 @@
 //! seconds: these tests are about the bookkeeping of the trials, not their physics.
 
 use dsa_core::controller::Mode;
+use dsa_sim::config::params::KEY;
 use dsa_sim::studies::trials::{
     draw, parse_mode, run_range, run_trials, wilson, TrialOptions, TrialsReport, Z95,
 };
-use dsa_sim::config::params::KEY;
 use dsa_sim::Scenario;
 
 fn scenario() -> Scenario {

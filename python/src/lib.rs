@@ -1,8 +1,8 @@
 //! `dsa_wing._core`: the pyo3 extension module behind the Python package `dsa_wing`.
 //!
 //! A thin layer over the `dsa_sim` library: scenarios, closed-loop runs, (μ, r3) sweeps,
-//! the linear stability analysis, the two-wing pair (Fig. 5), the trackway (Fig. 6B,E) and the Fig. 4–6 studies
-//! (collisions, inertia ratio, wing damage), with numpy arrays out and Python exceptions
+//! the linear stability analysis, the two-wing pair (Fig. 5), the trackway (Fig. 6B,E), the Fig. 4–6 studies
+//! (collisions, inertia ratio, wing damage) and the flight trials (Fig. 7F–H), with numpy arrays out and Python exceptions
 //! that name the key. No physics lives here; every number comes from `dsa_sim`, so a run
 //! from Python is the same computation as the `dsa-sim` command for the same scenario.
 //!
@@ -20,6 +20,7 @@ mod studies;
 mod study;
 mod telemetry;
 mod trackway;
+mod trials;
 
 /// The extension module.
 #[pymodule]
@@ -40,6 +41,8 @@ mod _core {
     use crate::telemetry::telemetry_to_mcap;
     #[pymodule_export]
     use crate::trackway::{simulate_trackway, TrackwayRun};
+    #[pymodule_export]
+    use crate::trials::{check_mode, check_trials, trial_flight, trials, wilson95};
 
     use super::*;
 
@@ -49,6 +52,8 @@ mod _core {
         m.add("TRACE_FIELDS", crate::run::trace_fields())?;
         m.add("MAX_SWEEP_POINTS", dsa_sim::studies::sweep::MAX_POINTS)?;
         m.add("MAX_THREADS", dsa_sim::io::limits::MAX_THREADS)?;
+        m.add("MAX_TRIALS", dsa_sim::io::limits::MAX_TRIALS)?;
+        m.add("TRIAL_OUTCOMES", crate::trials::OUTCOMES.to_vec())?;
         m.add(
             "MCAP_TOPICS",
             dsa_sim::io::mcap_out::TOPICS

@@ -128,6 +128,27 @@ def test_studies_any_arguments(study, arg, values, duration_s, seed):
     call(getattr(dsa_wing, study), values, duration_s=duration_s, seed=seed, threads=1)
 
 
+# Flights of 0.03 s after 0.01 s held: any accepted n (≤ 3 here) stays cheap.
+TINY_FLIGHT = {"flight": {"release_s": 0.01, "duration_s": 0.03}, "sim": {"analysis_window_s": 0.02}}
+
+
+@given(n=st.one_of(st.integers(-2, 3), junk.filter(lambda v: not (isinstance(v, int) and v > 3))),
+       mode=junk | st.sampled_from(["async", "sync", "off", "ASYNC"]), seed=junk,
+       threads=st.one_of(st.none(), st.integers(-1, 2)),
+       trials_per_task=st.one_of(st.none(), st.integers(-1, 3), junk),
+       index=st.one_of(st.integers(-2, 3), junk))
+@settings(max_examples=8)
+def test_trials_any_arguments(n, mode, seed, threads, trials_per_task, index):
+    r = call(dsa_wing.trials, "fig7_trials_open_air", mode=mode, n=n, seed=seed,
+             threads=threads, trials_per_task=trials_per_task,
+             progress=(lambda d, t: None) if trials_per_task is not None else None,
+             **TINY_FLIGHT)
+    if r is not None:
+        assert r.n == n and r.index.size == n and 0 <= r.wilson95[0] <= r.wilson95[1] <= 1
+    call(dsa_wing.trial_flight, "fig7_trials_open_air", mode=mode, index=index, seed=seed,
+         **TINY_FLIGHT)
+
+
 @given(duration_s=short_duration, seed=junk, flat=overrides)
 @settings(max_examples=5)
 def test_simulate_pair_any_arguments(duration_s, seed, flat):

@@ -4,7 +4,8 @@ A thin layer over the Rust simulator ``dsa_sim`` (the same closed loop around th
 ``dsa-core`` controller as the ``dsa-sim`` command and the firmware), with numpy arrays
 out, sweeps in parallel with the GIL released, MCAP logs, the paper's Fig. 4–6 studies
 (:func:`collision_sweep`, :func:`simulate_pair`, :func:`inertia_ratio_sweep`,
-:func:`damage_sweep`, :func:`trackway`), and the paper's figures in :mod:`dsa_wing.figures`.
+:func:`damage_sweep`, :func:`trackway`), the Fig. 7 flight trials (:func:`trials`,
+:func:`trial_flight`), and the paper's figures in :mod:`dsa_wing.figures`.
 
 >>> import dsa_wing
 >>> run = dsa_wing.simulate(dsa={"mu": 125, "r3_per_s": 60})
@@ -56,6 +57,7 @@ from ._studies import (
     simulate_pair,
     trackway,
 )
+from ._trials import OUTCOMES, TrialFlight, TrialsResult, trial_flight, trials
 
 __all__ = [
     "CollisionSeries",
@@ -64,6 +66,7 @@ __all__ = [
     "DriveSeries",
     "InertiaRatioSweep",
     "MCAP_TOPICS",
+    "OUTCOMES",
     "McapError",
     "PairRun",
     "PairSeries",
@@ -75,6 +78,8 @@ __all__ = [
     "Scenario",
     "SweepResult",
     "TrackwayRun",
+    "TrialFlight",
+    "TrialsResult",
     "UnknownKeyError",
     "__version__",
     "collision_sweep",
@@ -94,4 +99,6 @@ __all__ = [
     "telemetry_to_mcap",
     "threshold_curve",
     "trackway",
+    "trial_flight",
+    "trials",
 ]

@@ -16,6 +16,8 @@ TRACE_FIELDS: list[str]
 MAX_SWEEP_POINTS: int
 #: Largest ``threads=`` a parallel function accepts.
 MAX_THREADS: int
+MAX_TRIALS: int
+TRIAL_OUTCOMES: list[str]
 
 Value = Union[float, int, str, list[float]]
 
@@ -200,3 +202,17 @@ def telemetry_to_mcap(
 def check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> None: ...
 def check_sweep_size(n_mu: int, n_r3: int) -> None: ...
 def check_threads(threads: int | None = None) -> None: ...
+def check_trials(n: int, name: str = "n") -> None: ...
+def check_mode(mode: str) -> None: ...
+def wilson95(k: int, n: int) -> tuple[float, float]: ...
+def trials(
+    scenario: Scenario,
+    mode: str,
+    first: int,
+    count: int,
+    overrides: Mapping[str, Any] | None = None,
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def trial_flight(
+    scenario: Scenario, mode: str, index: int, overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]: ...

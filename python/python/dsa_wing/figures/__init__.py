@@ -33,6 +33,9 @@ notebook's inline backend shows it). No function calls ``matplotlib.use``,
 - :func:`fig6cd` — Fig. 6C,D: per-cycle frequency (C) and half amplitude (D) of the
   intact, quarter- and half-cut wing (``fig6_damage_intact``) as box plots, dSA against
   the synchronous drive that is not retuned.
+- :func:`fig7` — Fig. 7F–H: Monte Carlo flights (``fig7_trials_open_air``), success
+  rates of both drives with Wilson 95 % intervals beside the paper's 9/12 and 2/12, and a
+  few trajectories (height over time, top view among the poles).
 - :func:`drive_gain` — issue 9 (docs/physics.md §13): the uncompensated drive's
   small-signal gain (mean current over the ideal) against the duty, for L = 10–300 µH.
 
@@ -868,6 +871,129 @@ def drive_gain(
     return _finish(FigureResult(f, {"gain": a}, data), save, dpi)
 
 
+# --------------------------------------------------------------------------- Fig. 7
+
+#: The paper's Fig. 7 counts: flights that reached the top and stayed airborne for 4 s,
+#: of 12 per drive (dSA 9, synchronous 2).
+PAPER_FIG7 = {"dsa": (9, 12), "sync": (2, 12)}
+
+
+def cage_poles_mm(scenario: ScenarioLike) -> tuple[np.ndarray, np.ndarray, float]:
+    """The cage's pole centres ``(x_mm, y_mm)`` in the world frame and the pole diameter
+    (mm) of a scenario with ``cage.layout = "hexagon"`` (six poles on the circumradius
+    ``cage.spacing_mm/√3``, the first at ``cage.yaw_deg``, as ``plant/cage.rs``); empty
+    arrays for open air or a build without the cage keys."""
+    sc = _api.scenario(scenario) if not isinstance(scenario, _api.Scenario) else scenario
+    if "cage.layout" not in sc or sc["cage.layout"] != "hexagon":
+        return np.zeros(0), np.zeros(0), 0.0
+    r = float(sc["cage.spacing_mm"]) / math.sqrt(3.0)
+    a = np.deg2rad(float(sc["cage.yaw_deg"])) + np.arange(6) * math.pi / 3.0
+    return r * np.cos(a), r * np.sin(a), float(sc["cage.pole_diameter_mm"])
+
+
+def fig7(
+    *,
+    scenario: ScenarioLike = "fig7_trials_open_air",
+    n: int = 100,
+    seed: int = 1,
+    results: tuple[Any, Any] | None = None,
+    trajectories: int = 3,
+    executor: Executor | None = None,
+    fig: Any = None,
+    ax: Any = None,
+    save: str | os.PathLike[str] | None = None,
+    dpi: int = 150,
+    **sections: Mapping[str, Any],
+) -> FigureResult:
+    """Fig. 7F–H: Monte Carlo flights (:func:`dsa_wing.trials`), dSA against the
+    synchronous drive from the same ``n`` paired releases of ``seed``. Left
+    (``axes["rates"]``): success rate of each drive with its Wilson 95 % interval, beside
+    the paper's 9/12 and 2/12 (hollow markers, their Wilson intervals). Middle
+    (``axes["height"]``): rise of the centre of mass over time for the first
+    ``trajectories`` trials of each drive (:func:`dsa_wing.trial_flight`; blue dSA, orange
+    synchronous), the top dashed. Right (``axes["top"]``): the same flights seen from
+    above, among the cage's poles when the scenario has them (:func:`cage_poles_mm`).
+
+    ``results`` = ``(dsa, sync)`` :class:`dsa_wing.TrialsResult` skips the trials (their
+    scenario and seed are then used for the trajectories); ``executor`` is passed to
+    :func:`dsa_wing.trials`. ``data``: ``success_rate`` and ``wilson95`` (rows dSA,
+    sync), ``paper_rate``, ``paper_wilson95``, ``outcome_code_<drive>``, per trajectory
+    ``t_s_<drive>_<i>``, ``height_mm_<drive>_<i>``, ``x_mm_<drive>_<i>``,
+    ``y_mm_<drive>_<i>``, and ``poles_x_mm``, ``poles_y_mm``."""
+    from .. import _core
+    from .. import _trials
+
+    if results is None:
+        results = tuple(
+            _trials.trials(scenario, mode=m, n=n, seed=seed, executor=executor, **sections)
+            for m in ("async", "sync")
+        )
+    dsa, sync = results
+    f, axes, own = _panels(fig, ax, 3, (TWO_COLUMN_IN, 3.0))
+    data: dict[str, np.ndarray] = {}
+    rates = np.array([r.success_rate for r in (dsa, sync)])
+    wil = np.array([r.wilson95 for r in (dsa, sync)])
+    paper = np.array([k / m for k, m in PAPER_FIG7.values()])
+    pwil = np.array([_core.wilson95(k, m) for k, m in PAPER_FIG7.values()])
+    a = axes[0]
+    x = np.arange(2)
+    for j, (_key, label, colour, marker) in enumerate(_DRIVES):
+        a.errorbar(x[j] - 0.12, rates[j], yerr=[[rates[j] - wil[j, 0]], [wil[j, 1] - rates[j]]],
+                   fmt=marker, color=colour, capsize=3,
+                   label=f"simulated, n = {(dsa, sync)[j].n}" if j == 0 else None)
+        a.errorbar(x[j] + 0.12, paper[j], yerr=[[paper[j] - pwil[j, 0]], [pwil[j, 1] - paper[j]]],
+                   fmt=marker, color=colour, mfc="none", capsize=3,
+                   label="paper, n = 12" if j == 0 else None)
+    a.set_xticks(x, [d[1] for d in _DRIVES])
+    a.set_xlim(-0.6, 1.6)
+    a.set_ylim(-0.02, 1.02)
+    a.set_ylabel("success rate (Wilson 95 %)")
+    a.set_title("G  reached the top, 4 s", loc="left", fontsize=10)
+    a.legend(fontsize=LEGEND_PT, loc="upper right")
+    top_mm = float(dsa.scenario["flight.top_height_mm"])
+    px, py, pd = cage_poles_mm(dsa.scenario)
+    styles = ("-", "--", ":", "-.")
+    for r, (key, label, colour, _m) in zip((dsa, sync), _DRIVES):
+        data[f"outcome_code_{key}"] = np.asarray(r.outcome_code)
+        for i in range(min(trajectories, r.n)):
+            tf = _trials.trial_flight(r.scenario, mode=r.mode, index=i)
+            h = 1e3 * (tf.z_m - tf.z_m[0])
+            xs, ys = 1e3 * tf.x_m, 1e3 * tf.y_m
+            ls = styles[i % len(styles)]
+            lab = f"{label} #{i}: {tf.outcome}"
+            axes[1].plot(tf.t_s, h, color=colour, ls=ls, lw=1.0, label=lab)
+            axes[2].plot(xs, ys, color=colour, ls=ls, lw=1.0)
+            axes[2].plot(xs[:1], ys[:1], "o", color=colour, ms=3)
+            data[f"t_s_{key}_{i}"], data[f"height_mm_{key}_{i}"] = tf.t_s, h
+            data[f"x_mm_{key}_{i}"], data[f"y_mm_{key}_{i}"] = xs, ys
+    axes[1].axhline(top_mm, color="0.4", ls="--", lw=0.6)
+    axes[1].set_xlabel("time after release (s)")
+    axes[1].set_ylabel("rise (mm)")
+    axes[1].set_title("F  height", loc="left", fontsize=10)
+    axes[1].legend(fontsize=LEGEND_PT, loc="best")
+    if px.size:
+        from matplotlib.patches import Circle
+
+        for cx, cy in zip(px, py):
+            axes[2].add_patch(Circle((cx, cy), max(pd, 1.0) / 2.0, color="0.2"))
+        lim = 1.6 * float(np.max(np.hypot(px, py)))
+        axes[2].set_xlim(-lim, lim)
+        axes[2].set_ylim(-lim, lim)
+        axes[2].set_title("F  top view, poles", loc="left", fontsize=10)
+    else:
+        axes[2].set_title("F  top view (open air)", loc="left", fontsize=10)
+    axes[2].set_aspect("equal", adjustable="datalim")
+    axes[2].set_xlabel("x (mm)")
+    axes[2].set_ylabel("y (mm)")
+    data.update(success_rate=rates, wilson95=wil, paper_rate=paper, paper_wilson95=pwil,
+                poles_x_mm=px, poles_y_mm=py)
+    _suptitle(f, own, f"Fig. 7F–H — {dsa.n} paired flights per drive ({dsa.scenario['sim.name']})")
+    return _finish(
+        FigureResult(f, {"rates": axes[0], "height": axes[1], "top": axes[2]}, data, results),
+        save, dpi,
+    )
+
+
 # --------------------------------------------------------------------------- all
 
 #: Every figure: name → function(**options) → FigureResult.
@@ -880,6 +1006,7 @@ FIGURES: dict[str, Callable[..., FigureResult]] = {
     "fig5gh": fig5gh,
     "fig6cd": fig6cd,
     "fig6be": fig6be,
+    "fig7": fig7,
     "drive_gain": drive_gain,
 }
 
@@ -897,6 +1024,7 @@ QUICK: dict[str, dict[str, Any]] = {
     "fig5gh": {"ratios": [0.88, 1.0, 1.23]},
     "fig6cd": {},
     "fig6be": {"cuts": ("intact", "half"), "duration_s": 1.2},
+    "fig7": {"n": 12, "trajectories": 2},
     "drive_gain": {"duties": np.geomspace(1e-3, 0.7, 6)},
 }
 
@@ -910,6 +1038,7 @@ FIGSIZE: dict[str, tuple[float, float]] = {
     "fig5gh": (TWO_COLUMN_IN, 3.2),
     "fig6cd": (TWO_COLUMN_IN, 3.3),
     "fig6be": (TWO_COLUMN_IN, 3.3),
+    "fig7": (TWO_COLUMN_IN, 3.0),
     "drive_gain": (4.6, 3.3),
 }
 
