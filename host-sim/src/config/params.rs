@@ -20,7 +20,7 @@
 //! assert_eq!(p.estimator.blanking_us, 20.0);
 //! assert_eq!(Si::of(&p).estimator.blanking, 20.0 * 1e-6);
 //! assert_eq!(KEY.dsa.r3_per_s, "dsa.r3_per_s");
-//! assert_eq!(KEYS.len(), 139);
+//! assert_eq!(KEYS.len(), 140);
 //! ```
 
 use dsa_core::controller::Mode;
@@ -507,9 +507,9 @@ declare_keys! {
         chassis_g: real f64 = 1.3, pos(1000.0) => chassis_mass * MILLI,
             "chassis frame + electronics, a box at the chassis centre (chosen: the parts sum to the paper's 5 g)";
         chassis_width_mm: real f64 = 20.0, pos(1000.0) => chassis_width * MILLI,
-            "chassis box edge along body x, shaft to shaft (PHYSICS-NOTES §6)";
+            "chassis box edge along body y, shaft to shaft (PHYSICS-NOTES §6)";
         chassis_depth_mm: real f64 = 15.0, pos(1000.0) => chassis_depth * MILLI,
-            "chassis box edge along body y (PHYSICS-NOTES §6)";
+            "chassis box edge along body x, front to back (PHYSICS-NOTES §6)";
         chassis_height_mm: real f64 = 20.0, pos(1000.0) => chassis_height * MILLI,
             "chassis box edge along body z (PHYSICS-NOTES §6)";
         motor_g: real f64 = 1.25, pos(1000.0) => motor_mass * MILLI,
@@ -537,6 +537,8 @@ declare_keys! {
             "sail normal-force coefficient C_N (flat plate normal to the flow, Hoerner 1965)";
         disk_stroke_deg: real f64 = 140.0, real(1.0, 360.0) => disk_stroke * DEGREE,
             "stroke (peak to peak) of the actuator disk A_d = Φ R² whose downwash v_i = √(T/2ρA_d) flows through the sails (2 × the nominal 70° amplitude)";
+        wake_fraction: real f64 = 0.25, real(0.0, 2.0) => wake_fraction,
+            "induced velocity on the body axis over the disk mean v_i (the wings sweep sectors beside the body, none within 17.5 mm of the axis; docs/freeflight.md)";
         inflow_lag_ms: real f64 = 40.0, real(0.0, 10_000.0) => inflow_lag * MILLI,
             "time constant of the downwash following the thrust (the wake's travel to the lower damper, 85 mm at ≈ 2 m/s)";
     }

@@ -4,8 +4,8 @@
 //! # Frames
 //!
 //! World: `z` up, origin on the floor at the cage centre. Body: origin at the centre of
-//! mass, `z` along the robot's long axis (up when upright), `x` from the left motor shaft to
-//! the right one, `y = z × x` forward. The pose [`BodyState::pose`] maps body to world
+//! mass, `z` along the robot's long axis (up when upright), `y` from the right motor shaft
+//! to the left one, `x = y × z` forward. The pose [`BodyState::pose`] maps body to world
 //! coordinates (`p_world = pose · p_body`).
 //!
 //! # Equations

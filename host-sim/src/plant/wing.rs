@@ -81,6 +81,22 @@ pub enum Load {
         /// The other wing's stroke velocity (rad/s).
         other_omega: f64,
     },
+    /// A wing on the free-flying body ([`crate::studies::flight`]): the crossed strings, if
+    /// any, plus the body's yaw acceleration seen from the body frame, `c Ω'` (`c = I_wing +
+    /// I_m/N` the angular momentum per stroke speed of the wing and rotor, `Ω'` the body's
+    /// angular acceleration about the stroke axis), held constant over the step.
+    InFlight {
+        /// The strings (`None`: uncoupled wings).
+        strings: Option<CrossedStrings>,
+        /// Which wing this shaft is.
+        side: Side,
+        /// The other wing's stroke angle (rad).
+        other_phi: f64,
+        /// The other wing's stroke velocity (rad/s).
+        other_omega: f64,
+        /// `c Ω'` on the left-hand side (N·m).
+        frame_torque: f64,
+    },
 }
 
 impl Load {
@@ -106,6 +122,18 @@ impl Load {
             } => {
                 obstacle.torque(phi, omega)
                     + strings.torque_on_damped(side, phi, other_phi, omega, other_omega)
+            }
+            Load::InFlight {
+                strings,
+                side,
+                other_phi,
+                other_omega,
+                frame_torque,
+            } => {
+                frame_torque
+                    + strings.map_or(0.0, |c| {
+                        c.torque_on_damped(side, phi, other_phi, omega, other_omega)
+                    })
             }
         }
     }
@@ -321,7 +349,11 @@ impl Mechanics {
                 c += o.damping;
                 k += o.stiffness;
             }
-            Load::Strings { strings, .. } => {
+            Load::Strings { strings, .. }
+            | Load::InFlight {
+                strings: Some(strings),
+                ..
+            } => {
                 let d2 = strings.arm * strings.arm;
                 c += strings.damping * d2;
                 k += strings.stiffness * d2;

@@ -137,6 +137,9 @@ pub struct FlightRun {
     pub pitch_rad: Vec<[f64; 2]>,
     /// The dampers' force on the body (body frame, N; empty unless recorded).
     pub damper_force_n: Vec<Vector3<f64>>,
+    /// Both wings' torque on the body about its centre of mass, aerodynamic and inertial
+    /// reaction (body frame, N·m; empty unless recorded).
+    pub wing_torque_nm: Vec<Vector3<f64>>,
     /// The time the flight starts, `flight.release_s` (s).
     pub release_s: f64,
     /// Left wing.
@@ -153,9 +156,10 @@ pub struct Airframe {
     /// The wing hinges' stroke-frame origins `[left, right]` (on the stroke axes, in the
     /// stroke plane; m).
     pub hinge: [Vector3<f64>; 2],
-    /// Span direction at `φ = 0` `[left, right]`: the left wing points to `−x`, the right
-    /// to `+x`; both stroke axes are `+z`, `φ` right-handed about it (so symmetric flapping
-    /// is `φ_left = −φ_right`, as in [`crate::plant::coupling`]).
+    /// Span direction at `φ = 0` `[left, right]`: the left wing points to `+y`, the right
+    /// to `−y`; both stroke axes are `+z`, `φ` right-handed about it (so symmetric flapping
+    /// is `φ_left = −φ_right`, as in [`crate::plant::coupling`]: positive `φ_left` moves the
+    /// left wing backwards, positive `φ_right` the right wing forwards).
     pub zero: [Vector3<f64>; 2],
     /// The dampers (`None`: `damper.model = "none"`).
     pub dampers: Option<Dampers>,
@@ -190,17 +194,17 @@ impl Airframe {
             Part::solid_box(
                 b.chassis_mass,
                 Vector3::zeros(),
-                Vector3::new(b.chassis_width, b.chassis_depth, b.chassis_height),
+                Vector3::new(b.chassis_depth, b.chassis_width, b.chassis_height),
             ),
-            Part::point(b.motor_mass, Vector3::new(-half, 0.0, 0.0)),
-            Part::point(b.motor_mass, Vector3::new(half, 0.0, 0.0)),
+            Part::point(b.motor_mass, Vector3::new(0.0, half, 0.0)),
+            Part::point(b.motor_mass, Vector3::new(0.0, -half, 0.0)),
             Part::rod_z(b.spine_mass, Vector3::zeros(), b.height),
         ];
         for sign in [-1.0, 1.0] {
             parts.push(Part {
                 mass: m_w,
-                position: Vector3::new(sign * (half + r_w), 0.0, zs),
-                own_inertia: Vector3::new(0.0, rod, rod),
+                position: Vector3::new(0.0, sign * (half + r_w), zs),
+                own_inertia: Vector3::new(rod, 0.0, rod),
             });
             parts.push(Part {
                 mass: d.mass,
@@ -217,8 +221,8 @@ impl Airframe {
         })?;
         let com = body.centre_of_mass;
         let hinge = [
-            Vector3::new(-half, 0.0, zs) - com,
-            Vector3::new(half, 0.0, zs) - com,
+            Vector3::new(0.0, half, zs) - com,
+            Vector3::new(0.0, -half, zs) - com,
         ];
         let tip = half + wing.root_offset + len;
         let disk = d.disk_stroke * tip * tip;
@@ -226,7 +230,7 @@ impl Airframe {
         let damper = |z: f64| Damper {
             z: z - com.z,
             sail_area: w * h,
-            inflow: Dampers::inflow_factor(z - com.z - stroke_z, disk),
+            inflow: d.wake_fraction * Dampers::inflow_factor(z - com.z - stroke_z, disk),
         };
         let dampers = (d.model != DamperModel::None).then(|| Dampers {
             upper: damper(d.offset),
@@ -241,7 +245,7 @@ impl Airframe {
         Ok(Airframe {
             body,
             hinge,
-            zero: [-Vector3::x(), Vector3::x()],
+            zero: [Vector3::y(), -Vector3::y()],
             dampers,
             foot,
             rotor_coupling,
@@ -332,6 +336,14 @@ pub fn simulate_flight(
 
 /// One wing's load on the body over a period: force and torque about the centre of mass
 /// (body frame), and its force along the stroke axis (N).
+///
+/// The wing's own lift and drag over the period (`lift`, the lift impulse over the
+/// period; the drag from the drag torque at the period's two ends) are corrected for the
+/// body's motion at the centre of pressure: its velocity along the blade's direction of
+/// motion changes the blade's speed through the air, `ω_eff = ω + u/r_cp`, so lift and
+/// drag change by `½ρS₂C(α)(ω_eff² − ω²)` (the flapping counter-force of a translating
+/// or yawing body, first order in the period); its velocity along the stroke axis tilts the
+/// relative wind ([`StrokeLoad::at`]).
 #[allow(clippy::too_many_arguments)]
 fn wing_load(
     af: &Airframe,
@@ -347,17 +359,30 @@ fn wing_load(
     let cp = &af.pressure_centre;
     let phi = 0.5 * (a0.phi + a1.phi);
     let w = 0.5 * (a0.omega + a1.omega);
-    let drag = if cp.radius > 0.0 {
+    let mut drag = if cp.radius > 0.0 {
         0.5 * (qs.drag_torque(a0.omega).abs() + qs.drag_torque(a1.omega).abs()) / cp.radius
     } else {
         0.0
     };
+    let mut lift = lift;
     let rs = af.stroke_frame(i);
-    // The centre of pressure's own velocity from the body's motion, along the stroke axis.
-    let span = rs * Vector3::new(phi.cos(), phi.sin(), 0.0);
+    let (sp, cph) = phi.sin_cos();
+    let span = rs * Vector3::new(cph, sp, 0.0);
+    let e_plus = rs * Vector3::new(-sp, cph, 0.0);
     let p = af.hinge[i] + span * cp.radius;
-    let climb = (v_body + omega.cross(&p)).z;
-    let l = StrokeLoad::at(cp, qs.angle_of_attack(w), lift, drag, phi, w, climb);
+    let vp = v_body + omega.cross(&p);
+    let mut w_eff = w;
+    if cp.radius > 0.0 {
+        w_eff = w + vp.dot(&e_plus) / cp.radius;
+        let d2 = w_eff * w_eff - w * w;
+        let alpha = qs.angle_of_attack(w);
+        lift = (lift + qs.half_rho_s2 * crate::plant::blade_element::lift_coefficient(alpha) * d2)
+            .max(0.0);
+        drag = (drag + qs.half_rho_s2 * crate::plant::blade_element::drag_coefficient(alpha) * d2)
+            .max(0.0);
+    }
+    let climb = vp.dot(&(rs * Vector3::z()));
+    let l = StrokeLoad::at(cp, qs.angle_of_attack(w), lift, drag, phi, w_eff, climb);
     let f = rs * Vector3::from(l.force);
     let m = rs * Vector3::from(l.moment) + af.hinge[i].cross(&f);
     // The wing's and rotor's angular momentum about the stroke axis: its change is a
@@ -429,25 +454,28 @@ fn fly<P: Plant>(
     let mut failure: Option<(FlightOutcome, f64)> = None;
     let mut lift_sum = [0.0; 2];
     let mut yaw_unwrapped = 0.0;
+    let mut yaw_accel = 0.0;
     let mut last_yaw = release.yaw_rad;
     let started = Instant::now();
     let progress_every = (n / 100).max(1);
     for k in 0..n {
         let (a0, b0) = (l.mech_state(), r.mech_state());
-        if let Some(c) = strings {
-            l.set_load(Load::Strings {
-                strings: c,
-                side: Side::Left,
-                other_phi: b0.phi + 0.5 * period * b0.omega,
-                other_omega: b0.omega,
-            });
-            r.set_load(Load::Strings {
-                strings: c,
-                side: Side::Right,
-                other_phi: a0.phi + 0.5 * period * a0.omega,
-                other_omega: a0.omega,
-            });
-        }
+        // The body's yaw acceleration of the last period, about each (parallel) stroke axis.
+        let frame_torque = af.rotor_coupling * yaw_accel;
+        l.set_load(Load::InFlight {
+            strings,
+            side: Side::Left,
+            other_phi: b0.phi + 0.5 * period * b0.omega,
+            other_omega: b0.omega,
+            frame_torque,
+        });
+        r.set_load(Load::InFlight {
+            strings,
+            side: Side::Right,
+            other_phi: a0.phi + 0.5 * period * a0.omega,
+            other_omega: a0.omega,
+            frame_torque,
+        });
         l.step(k);
         r.step(k);
         check_finite(l.mech_state(), k, period)?;
@@ -478,11 +506,14 @@ fn fly<P: Plant>(
                 held_at = st.pose;
             }
             st = BodyState::at_rest(if k < k_release { start } else { held_at });
+            yaw_accel = 0.0;
         } else {
             let force = rot * (f_l + f_r + f_d) + gravity;
             let torque = t_l + t_r + t_d;
+            let wz = st.omega.z;
             af.body.step(&mut st, &force, &torque, period);
             floor(&af, &mut st);
+            yaw_accel = (st.omega.z - wz) / period;
         }
         if !(st.pose.translation.vector.iter().all(|x| x.is_finite())
             && st.velocity.iter().all(|x| x.is_finite())
@@ -540,6 +571,7 @@ fn fly<P: Plant>(
             rec.lift.push([z_l, z_r]);
             rec.pitch.push([lm.pitch(a1.omega), rm.pitch(b1.omega)]);
             rec.damper.push(f_d);
+            rec.wing_torque.push(t_l + t_r);
         }
         if let Some(p) = opts.progress {
             if k % progress_every == 0 {
@@ -590,6 +622,7 @@ fn fly<P: Plant>(
         lift_n: rec.lift,
         pitch_rad: rec.pitch,
         damper_force_n: rec.damper,
+        wing_torque_nm: rec.wing_torque,
         release_s: f.release,
         left,
         right,
@@ -605,6 +638,7 @@ struct Recording {
     lift: Vec<[f64; 2]>,
     pitch: Vec<[f64; 2]>,
     damper: Vec<Vector3<f64>>,
+    wing_torque: Vec<Vector3<f64>>,
 }
 
 /// The open-air floor: an inelastic, sticking floor under the body's lowest point (the
