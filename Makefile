@@ -4,7 +4,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 THUMB := thumbv7em-none-eabihf
 
-.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long
+.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long trials-long
 
 setup-rust:
 	@command -v rustup >/dev/null || { echo "rustup is required (https://rustup.rs)"; exit 1; }
@@ -63,9 +63,22 @@ fuzz-smoke: fuzz-build
 	      exit $${PIPESTATUS[0]} ) || exit 1; \
 	done
 
+# Fig. 7F-H: 100 paired flight trials per drive (docs/freeflight.md "Trials" has the
+# table); the JSON of each series in out/<scenario>_<drive>.json.
+TRIALS_N ?= 100
+TRIALS_SCENARIOS ?= scenarios/fig7_trials_open_air.toml
+trials-long: setup-rust
+	$(CARGO) build --release -p dsa-sim --bin dsa-sim
+	@mkdir -p out
+	@for sc in $(TRIALS_SCENARIOS); do for m in async sync; do \
+	    name=$$(basename $$sc .toml); \
+	    target/release/dsa-sim trials $$sc --mode $$m --n $(TRIALS_N) --seed 1 --json > out/$${name}_$$m.json || exit 1; \
+	    python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); f=r["failures"]; print("%s %s: %d/%d, Wilson 95 %% [%.3f, %.3f], tip_over %d, sinking %d, escape %d" % (r["scenario"], r["mode"], r["successes"], r["n"], r["wilson95"][0], r["wilson95"][1], f["tip_over"], f["sinking"], f["escape"]))' out/$${name}_$$m.json || exit 1; \
+	done; done
+
 # The long runs: >= 10^7 inputs per target, one after another (docs/reliability.md has the
 # figures measured on this machine). Not part of `make test`.
-long: fuzz-build
+long: fuzz-build trials-long
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p fuzz/corpus/$$t; \
 	    echo "long: $$t ($(FUZZ_LONG_RUNS) inputs)"; \

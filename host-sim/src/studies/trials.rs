@@ -54,8 +54,9 @@ pub const Z95: f64 = 1.959_963_984_540_054;
 ///
 /// (Wilson 1927; Brown, Cai & DasGupta 2001). Unlike the normal (Wald) interval it stays
 /// inside `[0, 1]` and is not empty at `k = 0` or `k = n`, where the paper's 2/12 and a
-/// small simulated series live. `n = 0` gives `(0, 1)`: no information. The ends are
-/// clamped to `[0, 1]` against rounding.
+/// small simulated series live. `n = 0` gives `(0, 1)`: no information. At `k = 0` the
+/// lower end is exactly 0 and at `k = n` the upper end exactly 1 (there the two terms of
+/// the numerator are equal); elsewhere the ends are clamped to `[0, 1]` against rounding.
 ///
 /// ```
 /// use dsa_sim::studies::trials::{wilson, Z95};
@@ -74,7 +75,18 @@ pub fn wilson(k: u64, n: u64, z: f64) -> (f64, f64) {
     let denom = 1.0 + z2 / n_f;
     let centre = (p + z2 / (2.0 * n_f)) / denom;
     let half = z / denom * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt();
-    ((centre - half).max(0.0), (centre + half).min(1.0))
+    // At k = 0 (k = n) the lower (upper) end is exactly 0 (1): centre = half there.
+    let lo = if k == 0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if k >= n {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
+    (lo, hi)
 }
 
 /// The seed of trial `index`'s generator from the base seed `seed` (`sim.seed`): the

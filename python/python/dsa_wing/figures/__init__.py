@@ -911,7 +911,7 @@ def fig7(
     the paper's 9/12 and 2/12 (hollow markers, their Wilson intervals). Middle
     (``axes["height"]``): rise of the centre of mass over time for the first
     ``trajectories`` trials of each drive (:func:`dsa_wing.trial_flight`; blue dSA, orange
-    synchronous), the top dashed. Right (``axes["top"]``): the same flights seen from
+    synchronous; line style by trial), the top dashed. Right (``axes["top"]``): the same flights seen from
     above, among the cage's poles when the scenario has them (:func:`cage_poles_mm`).
 
     ``results`` = ``(dsa, sync)`` :class:`dsa_wing.TrialsResult` skips the trials (their
@@ -919,7 +919,7 @@ def fig7(
     :func:`dsa_wing.trials`. ``data``: ``success_rate`` and ``wilson95`` (rows dSA,
     sync), ``paper_rate``, ``paper_wilson95``, ``outcome_code_<drive>``, per trajectory
     ``t_s_<drive>_<i>``, ``height_mm_<drive>_<i>``, ``x_mm_<drive>_<i>``,
-    ``y_mm_<drive>_<i>``, and ``poles_x_mm``, ``poles_y_mm``."""
+    ``y_mm_<drive>_<i>``, ``outcome_<drive>_<i>``, and ``poles_x_mm``, ``poles_y_mm``."""
     from .. import _core
     from .. import _trials
 
@@ -938,17 +938,19 @@ def fig7(
     a = axes[0]
     x = np.arange(2)
     for j, (_key, label, colour, marker) in enumerate(_DRIVES):
-        a.errorbar(x[j] - 0.12, rates[j], yerr=[[rates[j] - wil[j, 0]], [wil[j, 1] - rates[j]]],
+        err = np.maximum(0.0, [[rates[j] - wil[j, 0]], [wil[j, 1] - rates[j]]])
+        perr = np.maximum(0.0, [[paper[j] - pwil[j, 0]], [pwil[j, 1] - paper[j]]])
+        a.errorbar(x[j] - 0.12, rates[j], yerr=err,
                    fmt=marker, color=colour, capsize=3,
                    label=f"simulated, n = {(dsa, sync)[j].n}" if j == 0 else None)
-        a.errorbar(x[j] + 0.12, paper[j], yerr=[[paper[j] - pwil[j, 0]], [pwil[j, 1] - paper[j]]],
+        a.errorbar(x[j] + 0.12, paper[j], yerr=perr,
                    fmt=marker, color=colour, mfc="none", capsize=3,
                    label="paper, n = 12" if j == 0 else None)
-    a.set_xticks(x, [d[1] for d in _DRIVES])
+    a.set_xticks(x, ["dSA", "sync"])
     a.set_xlim(-0.6, 1.6)
     a.set_ylim(-0.02, 1.02)
     a.set_ylabel("success rate (Wilson 95 %)")
-    a.set_title("G  reached the top, 4 s", loc="left", fontsize=10)
+    a.set_title("success (top, 4 s airborne)", loc="left", fontsize=10)
     a.legend(fontsize=LEGEND_PT, loc="upper right")
     top_mm = float(dsa.scenario["flight.top_height_mm"])
     px, py, pd = cage_poles_mm(dsa.scenario)
@@ -960,17 +962,17 @@ def fig7(
             h = 1e3 * (tf.z_m - tf.z_m[0])
             xs, ys = 1e3 * tf.x_m, 1e3 * tf.y_m
             ls = styles[i % len(styles)]
-            lab = f"{label} #{i}: {tf.outcome}"
-            axes[1].plot(tf.t_s, h, color=colour, ls=ls, lw=1.0, label=lab)
+            axes[1].plot(tf.t_s, h, color=colour, ls=ls, lw=1.0, label=label if i == 0 else None)
             axes[2].plot(xs, ys, color=colour, ls=ls, lw=1.0)
             axes[2].plot(xs[:1], ys[:1], "o", color=colour, ms=3)
             data[f"t_s_{key}_{i}"], data[f"height_mm_{key}_{i}"] = tf.t_s, h
+            data[f"outcome_{key}_{i}"] = np.array(tf.outcome)
             data[f"x_mm_{key}_{i}"], data[f"y_mm_{key}_{i}"] = xs, ys
     axes[1].axhline(top_mm, color="0.4", ls="--", lw=0.6)
     axes[1].set_xlabel("time after release (s)")
     axes[1].set_ylabel("rise (mm)")
     axes[1].set_title("F  height", loc="left", fontsize=10)
-    axes[1].legend(fontsize=LEGEND_PT, loc="best")
+    axes[1].legend(fontsize=LEGEND_PT, loc="upper right")
     if px.size:
         from matplotlib.patches import Circle
 
