@@ -809,6 +809,15 @@ fn cmd_trials(a: TrialsArgs) -> CmdResult {
     dsa_sim::io::limits::check_threads("--threads", a.threads)?;
     let sc = a.s.load()?;
     if let Some(dir) = &a.mcap_dir {
+        let max = dsa_sim::io::limits::MAX_TRIAL_LOGS;
+        if a.n > max {
+            return Err(SimError::invalid(
+                "--n",
+                a.n,
+                format!("must be at most {max} with --mcap-dir (one log of ≈ 11 MB per trial)"),
+            )
+            .into());
+        }
         let io = |e: std::io::Error| SimError::Io {
             path: dir.display().to_string(),
             source: e,

@@ -125,7 +125,7 @@ fn bad_input_names_the_option() {
     let sc = scenario();
     let dir = tempfile::tempdir().unwrap();
     let logs = dir.path().join("logs");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (
             &["--mode", "async", "--n", "0"],
             "--n = 0: must be an integer in [1, 10000]",

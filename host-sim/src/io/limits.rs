@@ -8,6 +8,7 @@
 //! | (μ, r3) sweep grid | [`crate::studies::sweep::MAX_POINTS`] points | `sweep`, and Python's `sweep` before building the grid |
 //! | worker threads (Python's `threads=`) | 1 to [`MAX_THREADS`] | [`check_threads`] |
 //! | Monte Carlo flights (`dsa-sim trials --n`, Python's `trials(n=)`) | 1 to [`MAX_TRIALS`] | [`check_trials`] |
+//! | flight logs of one `dsa-sim trials --mcap-dir` | [`MAX_TRIAL_LOGS`] | `dsa-sim trials` |
 //!
 //! A regular file larger than its limit is refused from its size, without reading it; any
 //! other input (a pipe, a device such as `/dev/zero`) is read through
@@ -91,8 +92,12 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, SimE
 /// Most flights one `dsa-sim trials` call runs: 10 000, far above the paper's 12 per drive
 /// and the ≥ 100 of the long runs; at ≈ 0.1 s of one core per 4 s flight that is about 10
 /// minutes on this repository's 2-core machine (docs/freeflight.md "Trials"). With
-/// `--mcap-dir` each trial writes a log of a few MB.
+/// `--mcap-dir` each trial writes a log ([`MAX_TRIAL_LOGS`]).
 pub const MAX_TRIALS: u64 = 10_000;
+
+/// Most trials of one `dsa-sim trials --mcap-dir` call: 200 (a 4.5 s flight's log is
+/// about 11 MB, so about 2.2 GB), enough for the ≥ 100 trials per drive of the long runs.
+pub const MAX_TRIAL_LOGS: u64 = 200;
 
 /// A number of trials `n` checked against 1 ..= [`MAX_TRIALS`]; the error names the
 /// argument `name` and the allowed range.
