@@ -20,7 +20,8 @@
 //! The trials run in parallel (rayon) and are returned in index order.
 //!
 //! The success rate comes with a Wilson score interval ([`wilson`]). Scenario file:
-//! `scenarios/fig7_cage_async.toml`; CLI `dsa-sim trials`; test `tests/fig7_trials.rs`;
+//! `scenarios/fig7_trials_open_air.toml` (the cage scenario follows the cage, issue 11 B);
+//! CLI `dsa-sim trials`; tests `tests/fig7_trials.rs`, `host-sim/tests/cli_trials.rs`;
 //! Python `dsa_wing.trials` and `dsa_wing.figures.fig7`; docs/freeflight.md "Trials".
 
 use std::sync::atomic::{AtomicUsize, Ordering};
