@@ -146,6 +146,10 @@ fn bad_input_names_the_option() {
             &["--mode", "sync", "--n", "2", "--threads", "0"],
             "--threads = 0: must be an integer in [1, 256]",
         ),
+        (
+            &["--mode", "async", "--n", "201"],
+            "--n = 201: must be at most 200 with --mcap-dir",
+        ),
     ];
     for (extra, msg) in cases {
         let mut args = vec!["trials", sc.as_str(), "--mcap-dir", logs.to_str().unwrap()];
