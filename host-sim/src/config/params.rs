@@ -20,7 +20,7 @@
 //! assert_eq!(p.estimator.blanking_us, 20.0);
 //! assert_eq!(Si::of(&p).estimator.blanking, 20.0 * 1e-6);
 //! assert_eq!(KEY.dsa.r3_per_s, "dsa.r3_per_s");
-//! assert_eq!(KEYS.len(), 140);
+//! assert_eq!(KEYS.len(), 141);
 //! ```
 
 use dsa_core::controller::Mode;
@@ -556,6 +556,8 @@ declare_keys! {
             "horizontal distance from the cage centre beyond which the robot has escaped";
         sinking_after_s: real f64 = 1.0, real(0.0, 600.0) => sinking_after,
             "after the release, the time from which being below the release height is sinking";
+        body_substeps: int u32 = 1, int(1, 1000) => body_substeps,
+            "6-DoF body steps per PWM period, under the period's forces (the dt-halving check)";
         catch_holds: choice CatchHolds = "body_and_wings", choice::<CatchHolds>() => catch_holds,
             "what the catch.* event holds in flight: the body and both wings, or the body alone";
     }

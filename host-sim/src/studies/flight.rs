@@ -13,7 +13,8 @@
 //!
 //! The body is held at its release pose until `flight.release_s` (the wings start as on
 //! the trackway: the right wing at `−φ₀`), then flies for `flight.duration_s`. A hand catch
-//! (`catch.*`) holds the body where it is, and with `flight.catch_holds =
+//! (`catch.*`) holds the body where it is (upright, its yaw kept, as a hand holding the
+//! robot would) until `flight.release_s` after `catch.t_off_s`, and with `flight.catch_holds =
 //! "body_and_wings"` both wings too (each wing loop's own catch event); released, the
 //! body flies on from rest.
 //!
@@ -427,9 +428,14 @@ fn fly<P: Plant>(
     let k_release = (f.release / period).round() as u64;
     let k_1s = k_release + (1.0 / period).round() as u64;
     let k_sink = k_release + (f.sinking_after / period).round() as u64;
-    let catch = s
-        .catch_event()
-        .map(|(_, on, off)| ((on / period).round() as u64, (off / period).round() as u64));
+    // The hand lets go of the wings at `catch.t_off_s` and of the body `flight.release_s`
+    // later, once the wings flap again (the takeoff's protocol).
+    let catch = ls.catch_event().map(|(_, on, off)| {
+        (
+            (on / period).round() as u64,
+            ((off + f.release) / period).round() as u64,
+        )
+    });
     let mass = af.body.mass;
     let gravity = Vector3::new(0.0, 0.0, -mass * G);
     let tilt0 = UnitQuaternion::from_euler_angles(release.roll_rad, release.pitch_rad, 0.0);
@@ -503,7 +509,10 @@ fn fly<P: Plant>(
         let held = k < k_release || caught;
         if held {
             if catch.is_some_and(|(on, _)| k == on) {
-                held_at = st.pose;
+                // The hand holds the body where it is, upright, its yaw kept.
+                let yaw = st.pose.rotation.euler_angles().2;
+                let p = st.pose.translation.vector;
+                held_at = pose(p.x, p.y, p.z, 0.0, 0.0, yaw);
             }
             st = BodyState::at_rest(if k < k_release { start } else { held_at });
             yaw_accel = 0.0;
@@ -511,8 +520,11 @@ fn fly<P: Plant>(
             let force = rot * (f_l + f_r + f_d) + gravity;
             let torque = t_l + t_r + t_d;
             let wz = st.omega.z;
-            af.body.step(&mut st, &force, &torque, period);
-            floor(&af, &mut st);
+            let h = period / f64::from(f.body_substeps);
+            for _ in 0..f.body_substeps {
+                af.body.step(&mut st, &force, &torque, h);
+                floor(&af, &mut st);
+            }
             yaw_accel = (st.omega.z - wz) / period;
         }
         if !(st.pose.translation.vector.iter().all(|x| x.is_finite())

@@ -1,0 +1,229 @@
+//! Paper Fig. 7A–D and Fig. 1F: the free-flying robot in open air (`dsa-sim fly`,
+//! `scenarios/fig7_open_air_{async,sync}.toml`, docs/freeflight.md).
+
+use dsa_sim::plant::body::{pose, BodyState};
+use dsa_sim::sim::RunOptions;
+use dsa_sim::studies::flight::{simulate_flight, Airframe, FlightOutcome, FlightRun, Release};
+use dsa_sim::Scenario;
+use nalgebra::Vector3;
+
+fn scenario(drive: &str, sets: &[(&str, &str)]) -> Scenario {
+    let path = format!(
+        "{}/../scenarios/fig7_open_air_{drive}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut s = Scenario::from_toml_file(std::path::Path::new(&path)).expect("scenario");
+    for (k, v) in sets {
+        s.set_from_text(k, v).expect("key");
+    }
+    s.check_consistency().expect("consistent");
+    s
+}
+
+fn fly(s: &Scenario, record: bool) -> FlightRun {
+    let r = simulate_flight(
+        s,
+        &Release::default(),
+        &RunOptions {
+            record,
+            progress: None,
+        },
+    )
+    .expect("flight");
+    let sm = &r.summary;
+    eprintln!(
+        "{}: {:?} at {:?} s, top {:?} s, 1 s climb {:.0} mm, max tilt {:.1}°, lift {:.1} + {:.1} mN, strokes {:.1}° / {:.1}°",
+        s.params().sim.name, sm.outcome, sm.failure_time_s, sm.top_time_s, sm.climb_mm_in_1s,
+        sm.max_tilt_deg, sm.left_lift_mn, sm.right_lift_mn, sm.left.amplitude_deg, sm.right.amplitude_deg
+    );
+    r
+}
+
+/// Half the peak-to-peak stroke (°) of `phi` over the periods `[a, b)`.
+fn amplitude_deg(phi: &[f64], a: usize, b: usize) -> f64 {
+    let w = &phi[a..b];
+    let (lo, hi) = w
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
+    0.5 * (hi - lo).to_degrees()
+}
+
+fn period_index(t_s: f64) -> usize {
+    (t_s / 5e-4).round() as usize
+}
+
+// The 6-DoF integrator on the default airframe's mass and inertia (5.0 g from the parts
+// list): a torque-free tumble at 0.5 ms steps for 4 s keeps the kinetic energy and the
+// world angular momentum (exact invariants) to 1e-8 relative (RK4, O(h⁴); measured
+// ≈ 1e-10 at these rates).
+#[test]
+fn free_body_conserves_energy_and_angular_momentum() {
+    let af = Airframe::of(&scenario("async", &[])).expect("airframe");
+    assert!(
+        (af.body.mass - 5e-3).abs() < 0.05e-3,
+        "mass {} (paper 5 g)",
+        af.body.mass
+    );
+    let b = af.body;
+    let mut s = BodyState::at_rest(pose(0.0, 0.0, 0.1, 0.2, -0.1, 0.5));
+    s.omega = Vector3::new(2.0, -3.0, 8.0);
+    s.velocity = Vector3::new(0.3, 0.0, 1.0);
+    let (e0, l0) = (b.kinetic_energy(&s), b.angular_momentum(&s));
+    for _ in 0..8000 {
+        b.step(&mut s, &Vector3::zeros(), &Vector3::zeros(), 5e-4);
+    }
+    let (e1, l1) = (b.kinetic_energy(&s), b.angular_momentum(&s));
+    assert!((e1 / e0 - 1.0).abs() < 1e-8, "energy {e0} → {e1}");
+    assert!((l1 - l0).norm() / l0.norm() < 1e-8, "L {l0} → {l1}");
+}
+
+// Open air, synchronous drive: the robot takes off, reaches the 300 mm top and flies with
+// a stable attitude for the 4 s (paper Fig. 7C: pitch and roll bounded, small
+// oscillations). Expected: success; tilt below 15° (ours 7.9°); the climb in 1 s of the
+// order of the paper's ≈ 50 cm — ours is 4× that (2.05 m: 1.8× weight of lift, nothing but
+// the wings' own inflow limits the climb, docs/freeflight.md): asserted in [0.4, 3] m.
+#[test]
+fn sync_flies_upright_for_four_seconds() {
+    let r = fly(&scenario("sync", &[]), false);
+    let sm = &r.summary;
+    assert_eq!(sm.outcome, FlightOutcome::Success);
+    assert!(sm.max_tilt_deg < 15.0, "{}", sm.max_tilt_deg);
+    assert!(
+        (400.0..3000.0).contains(&sm.climb_mm_in_1s),
+        "{}",
+        sm.climb_mm_in_1s
+    );
+    assert!(sm.top_time_s.unwrap() < 0.5);
+}
+
+// Open air, dSA: the robot takes off and climbs to the top as fast as the synchronous one,
+// upright for the first second after the release (tilt < 30°; ours 22° at the release
+// transient). Not reproduced: the 4 s — the dSA robot tips over ≈ 2.2 s after the
+// release (docs/freeflight.md: the roll axis has no static stability, the residual
+// stroke difference rolls it). The test pins what holds, and the failure as measured, so
+// a change that fixes it shows up here.
+#[test]
+fn dsa_takes_off_upright_then_tips_over() {
+    let r = fly(&scenario("async", &[]), true);
+    let sm = &r.summary;
+    assert!(sm.top_time_s.unwrap() < 0.5, "{:?}", sm.top_time_s);
+    let k0 = period_index(r.release_s);
+    let k1 = period_index(r.release_s + 1.0);
+    let tilt = r.pose[k0..k1]
+        .iter()
+        .map(|p| {
+            (p.rotation * Vector3::z())
+                .z
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        })
+        .fold(0.0, f64::max);
+    assert!(tilt < 30.0, "{tilt}");
+    assert_eq!(sm.outcome, FlightOutcome::TipOver);
+    assert!(sm.failure_time_s.unwrap() > 1.0);
+}
+
+// The pitfall of docs/freeflight.md: the string-coupled dSA pair on a fixed body leaves
+// its symmetric state (trackway: 54.7° / 72.3° after 6 s); on the free body the wings'
+// reaction yaws the body and the yaw feeds back into both stroke equations, which keeps
+// the strokes together. Expected, over the last second of the run (3.5–4.5 s): free body,
+// strokes within 5° of each other (ours 68.4° / 71.2°); body held by a hand the whole
+// flight (catch, body only), more than 8° apart (ours 54.8° / 72.3°).
+#[test]
+fn free_yaw_keeps_the_dsa_strokes_together() {
+    let free = fly(&scenario("async", &[]), true);
+    let held = fly(
+        &scenario(
+            "async",
+            &[
+                ("catch.t_on_s", "0.5"),
+                ("catch.t_off_s", "600"),
+                ("flight.catch_holds", "body"),
+            ],
+        ),
+        true,
+    );
+    let (a, b) = (period_index(3.5), period_index(4.5));
+    let diff = |r: &FlightRun| {
+        amplitude_deg(&r.left.trace.phi, a, b) - amplitude_deg(&r.right.trace.phi, a, b)
+    };
+    let (df, dh) = (diff(&free), diff(&held));
+    eprintln!("stroke difference: free {df:.1}°, held {dh:.1}°");
+    assert!(df.abs() < 5.0, "{df}");
+    assert!(dh.abs() > 8.0, "{dh}");
+}
+
+// Paper Fig. 1F, issue 11 item 5: a hand catches the flying robot (1.0–2.0 s), holding
+// the body and both wings: the dSA drive, seeing no stroke velocity, stops (|φ'| below
+// 1 rad/s over the last 0.3 s of the hold); the hand lets go of the wings at 2.0 s and
+// they restart on their own (strokes above 50° over 2.3–2.5 s); it lets go of the body at
+// 2.5 s (upright, where it caught it), the lift exceeds the weight and the robot climbs
+// (> 100 mm in 0.5 s). Holding the body alone does not stop a dSA wing: strokes above 50°
+// over the hold.
+#[test]
+fn caught_robot_stops_and_flies_again_when_released() {
+    let sets = [
+        ("catch.t_on_s", "1.0"),
+        ("catch.t_off_s", "2.0"),
+        ("flight.duration_s", "3.0"),
+    ];
+    let r = fly(&scenario("async", &sets), true);
+    let stop = period_index(1.7)..period_index(2.0);
+    for run in [&r.left, &r.right] {
+        let w = run.trace.phi_dot[stop.clone()]
+            .iter()
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(w < 1.0, "held wing still moving at {w} rad/s");
+        let amp = amplitude_deg(&run.trace.phi, period_index(2.3), period_index(2.5));
+        assert!(amp > 50.0, "after the release: {amp}°");
+    }
+    let z = |t: f64| r.pose[period_index(t) - 1].translation.vector.z;
+    assert!(z(3.0) - z(2.5) > 0.1, "{} → {}", z(2.5), z(3.0));
+    let (a, b) = (period_index(2.5), period_index(3.0));
+    let lift = r.lift_n[a..b].iter().map(|l| l[0] + l[1]).sum::<f64>() / (b - a) as f64;
+    assert!(lift > r.summary.weight_mn * 1e-3, "{lift} N");
+
+    let mut body_only = sets.to_vec();
+    body_only.push(("flight.catch_holds", "body"));
+    let b = fly(&scenario("async", &body_only), true);
+    for run in [&b.left, &b.right] {
+        let amp = amplitude_deg(&run.trace.phi, period_index(1.5), period_index(2.0));
+        assert!(amp > 50.0, "body held, wing at {amp}°");
+    }
+}
+
+// Halving the body step (2 substeps per PWM period) and the wings' RK4 step (250 µs)
+// leaves the outcome and the 1 s climb unchanged (within 1 %; measured 0.05 %) for both
+// drives; the same scenario and release give the same summary, byte for byte.
+#[test]
+fn dt_halving_and_determinism() {
+    for drive in ["sync", "async"] {
+        let base = fly(&scenario(drive, &[]), false).summary;
+        let fine = fly(
+            &scenario(
+                drive,
+                &[
+                    ("flight.body_substeps", "2"),
+                    ("sim.averaged_step_us", "250"),
+                ],
+            ),
+            false,
+        )
+        .summary;
+        assert_eq!(base.outcome, fine.outcome, "{drive}");
+        assert!(
+            (fine.climb_mm_in_1s / base.climb_mm_in_1s - 1.0).abs() < 0.01,
+            "{drive}: {} vs {}",
+            base.climb_mm_in_1s,
+            fine.climb_mm_in_1s
+        );
+        let again = fly(&scenario(drive, &[]), false).summary;
+        assert_eq!(
+            serde_json::to_string(&base).unwrap(),
+            serde_json::to_string(&again).unwrap()
+        );
+    }
+}
