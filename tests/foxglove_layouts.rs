@@ -8,18 +8,22 @@
 //! | `docs/foxglove-pair.json` | two wings, `/left` `/right` `/coupling/strings` | `simulate_pair` (crossed strings) + `write_pair_mcap` |
 //! | `docs/foxglove-telemetry.json` | recorded robot, `/left` `/right` `/link/status` | a telemetry capture of both wings and a Status frame + `capture_to_mcap` |
 //! | `docs/foxglove-trackway.json` | trackway, `/left` `/right` `/left/aero` `/right/aero` `/trackway/body` | `simulate_trackway` (intact dSA scenario, 0.1 s) + `write_trackway_mcap` |
+//! | `docs/foxglove-flight.json` | flight, `/left` `/right` `/left/aero` `/right/aero` `/flight/body` `/tf` | `simulate_flight` (open-air dSA scenario, 0.1 s) + `write_flight_mcap` |
 //!
 //! The logs are short runs of the default robot; the expected paths are the layouts' own,
 //! the channels and schemas the ones the writers put in the files (read back with the
 //! `mcap` crate). The same logs check that every message matches its channel's schema:
 //! an object with exactly the required fields, each a number or `null`, and that the
-//! header carries the `dsa-wing` profile.
+//! header carries the `dsa-wing` profile. Foxglove's own schemas (`foxglove.FrameTransform`
+//! on `/tf`) are checked against their message shape instead, and a 3D panel against the
+//! frames the log's transforms name.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-use dsa_sim::io::mcap_out::{write_pair_mcap, write_trackway_mcap, PROFILE};
+use dsa_sim::io::mcap_out::{write_flight_mcap, write_pair_mcap, write_trackway_mcap, PROFILE};
 use dsa_sim::io::telemetry_capture::capture_to_mcap;
+use dsa_sim::studies::flight::{simulate_flight, Release};
 use dsa_sim::studies::pair::simulate_pair;
 use dsa_sim::studies::trackway::simulate_trackway;
 use dsa_sim::{simulate, write_mcap, Run, RunOptions, Scenario};
@@ -44,6 +48,8 @@ struct Log {
     numeric_fields: BTreeMap<String, BTreeSet<String>>,
     profile: String,
     library: String,
+    /// Child frames of the `foxglove.FrameTransform` messages.
+    frames: BTreeSet<String>,
 }
 
 /// The fields of a channel's JSON Schema, checked to be what the writer emits: an object,
@@ -84,9 +90,14 @@ fn read_log(path: &Path) -> Log {
     let summary = mcap::Summary::read(&bytes)
         .expect("summary")
         .expect("a summary section");
+    let mut transforms = BTreeSet::new();
     for ch in summary.channels.values() {
         let schema = ch.schema.as_ref().expect("every channel has a schema");
         assert_eq!(ch.message_encoding, "json", "{}", ch.topic);
+        if schema.name == "foxglove.FrameTransform" {
+            transforms.insert(ch.topic.clone());
+            continue;
+        }
         let fields = schema_fields(&ch.topic, &schema.encoding, &schema.data);
         log.schema_fields.insert(ch.topic.clone(), fields);
     }
@@ -94,6 +105,22 @@ fn read_log(path: &Path) -> Log {
         let m = m.expect("message");
         let topic = &m.channel.topic;
         let v: Value = serde_json::from_slice(&m.data).expect("JSON body");
+        if transforms.contains(topic) {
+            // foxglove.FrameTransform: stamp, frames, translation (m), unit quaternion.
+            for k in ["x", "y", "z"] {
+                assert!(v["translation"][k].is_number(), "{topic}: translation.{k}");
+            }
+            let q: f64 = ["x", "y", "z", "w"]
+                .iter()
+                .map(|k| v["rotation"][k].as_f64().expect("rotation").powi(2))
+                .sum();
+            assert!((q - 1.0).abs() < 1e-9, "{topic}: |q|² = {q}");
+            assert!(v["timestamp"]["sec"].is_u64() && v["timestamp"]["nsec"].is_u64());
+            assert!(v["parent_frame_id"].is_string());
+            log.frames
+                .insert(v["child_frame_id"].as_str().expect("child").to_string());
+            continue;
+        }
         let obj = v.as_object().expect("an object");
         let keys: BTreeSet<String> = obj.keys().cloned().collect();
         assert_eq!(
@@ -109,6 +136,19 @@ fn read_log(path: &Path) -> Log {
         }
     }
     log
+}
+
+/// The frames a layout's 3D panels follow (`followTf`).
+fn followed_frames(file: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(repo().join("docs").join(file)).expect("layout");
+    let layout: Value = serde_json::from_str(&text).expect("layout is JSON");
+    layout["configById"]
+        .as_object()
+        .expect("configById")
+        .iter()
+        .filter(|(id, _)| id.starts_with("3D!"))
+        .map(|(_, c)| c["followTf"].as_str().expect("followTf").to_string())
+        .collect()
 }
 
 /// Every message path of a layout's panels, as (topic, field).
@@ -152,6 +192,10 @@ fn layout_paths(file: &str) -> Vec<(String, String)> {
     }
     let mut paths = Vec::new();
     for (id, cfg) in panels {
+        if id.starts_with("3D!") {
+            // A 3D panel shows transforms (checked by `followed_frames`), no paths.
+            continue;
+        }
         let mut all = Vec::new();
         strings(cfg, &mut all);
         let mine: Vec<&str> = all.into_iter().filter(|s| s.starts_with('/')).collect();
@@ -200,6 +244,12 @@ fn check(file: &str, log: &Log) {
         }
     }
     assert!(missing.is_empty(), "{file}:\n  {}", missing.join("\n  "));
+    for f in followed_frames(file) {
+        assert!(
+            log.frames.contains(&f),
+            "{file}: 3D panel follows {f}, not in /tf"
+        );
+    }
 }
 
 fn short_run() -> Run {
@@ -313,6 +363,37 @@ fn trackway_layout_plots_a_trackway_run() {
     check("foxglove-trackway.json", &read_log(&path));
 }
 
+#[test]
+fn flight_layout_plots_a_flight() {
+    let path = repo().join("scenarios/fig7_open_air_async.toml");
+    let mut s = Scenario::from_toml_file(&path).expect("scenario");
+    s.edit(|p| {
+        p.flight.release_s = 0.05;
+        p.flight.duration_s = 0.05;
+        p.sim.analysis_window_s = 0.05;
+    })
+    .expect("a short flight");
+    let run = simulate_flight(
+        &s,
+        &Release::default(),
+        &RunOptions {
+            record: true,
+            progress: None,
+        },
+    )
+    .expect("flight");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("flight.mcap");
+    write_flight_mcap(&run, &path).expect("write");
+    let log = read_log(&path);
+    assert_eq!(
+        log.frames,
+        ["body".to_string()].into_iter().collect(),
+        "/tf: world → body"
+    );
+    check("foxglove-flight.json", &log);
+}
+
 /// The single-wing layout has nothing for a two-wing or recorded log, and the other way
 /// round: each log kind needs its own file (what docs/mcap.md says).
 #[test]
@@ -336,5 +417,9 @@ fn layouts_are_per_log_kind() {
     assert_eq!(
         topics("foxglove-trackway.json"),
         set(&["left", "right", "trackway"])
+    );
+    assert_eq!(
+        topics("foxglove-flight.json"),
+        set(&["left", "right", "flight"])
     );
 }
