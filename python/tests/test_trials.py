@@ -134,3 +134,18 @@ def test_fig7_draws_the_rates_and_trajectories(reference):
                                atol=5e-5)
     assert len(r.axes["height"].lines) == 3  # two trajectories and the top line
     assert r.data["height_mm_dsa_0"].size == r.data["t_s_dsa_0"].size > 0
+
+
+def test_fig7_draws_into_given_axes_and_saves_only_when_asked(reference, tmp_path, monkeypatch):
+    # Expected: ax= (three Axes) is drawn into and its figure returned; nothing is written
+    # without save=; save= writes a PNG there.
+    monkeypatch.chdir(tmp_path)
+    f = Figure()
+    axes = f.subplots(1, 3)
+    r = figures.fig7(results=(reference, reference), trajectories=1, ax=axes)
+    assert r.fig is f and [r.axes[k] for k in ("rates", "height", "top")] == list(axes)
+    assert list(tmp_path.iterdir()) == []
+    r.save(tmp_path / "fig7.png")
+    assert (tmp_path / "fig7.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(ValueError, match="3 panel"):
+        figures.fig7(results=(reference, reference), ax=axes[:2])
