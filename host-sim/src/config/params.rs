@@ -20,7 +20,7 @@
 //! assert_eq!(p.estimator.blanking_us, 20.0);
 //! assert_eq!(Si::of(&p).estimator.blanking, 20.0 * 1e-6);
 //! assert_eq!(KEY.dsa.r3_per_s, "dsa.r3_per_s");
-//! assert_eq!(KEYS.len(), 116);
+//! assert_eq!(KEYS.len(), 131);
 //! ```
 
 use dsa_core::controller::Mode;
@@ -29,7 +29,7 @@ use dsa_core::estimator::SYNC_MAX_SAMPLES;
 use dsa_core::sync_drive::{SyncWaveform, MULTISINE_MAX_TONES};
 
 use crate::config::keys::{choice, declare_keys, int, list, pos, real, word_enum, Choice, TEXT};
-use crate::config::units::{DEGREE, KILO, MICRO, MILLI, NANO};
+use crate::config::units::{DEGREE, GIGA, KILO, MICRO, MILLI, NANO};
 
 word_enum! {
     /// Plant fidelity (`sim.fidelity`).
@@ -177,6 +177,26 @@ word_enum! {
         None = "none",
         /// Crossed coupling strings.
         Crossed = "crossed",
+    }
+}
+
+word_enum! {
+    /// The free-flight cage (`cage.layout`, plant/cage.rs).
+    CageLayout {
+        /// No cage: open air.
+        None = "none",
+        /// Vertical poles at the vertices of a hexagon (paper Fig. 7E).
+        Hexagon = "hexagon",
+    }
+}
+
+word_enum! {
+    /// How the wing yields to a pole (`cage.wing`, plant/cage.rs).
+    CageWing {
+        /// The spar bends (stiffness falling toward the tip) and the tip slips past a pole.
+        Compliant = "compliant",
+        /// A rigid wing: the pole is a stiff penalty stop in stroke angle (Fig. 4's obstacle).
+        Rigid = "rigid",
     }
 }
 
@@ -479,6 +499,40 @@ declare_keys! {
             "tether linear density (4 × 39 AWG copper: 4 × 0.057 g/m + insulation, paper Methods)";
         tether_stiffness_mn_per_mm: real f64 = 0.25, real(0.0, 1e4) => tether_stiffness,
             "tether bending stiffness pulling the robot to the floor (chosen, docs/physics.md §15)";
+    }
+    /// The free-flight cage of paper Fig. 7E and the wing–pole contact (plant/cage.rs,
+    /// docs/freeflight.md "Cage and wing–pole contact").
+    cage: CageKeys, CageSi, CageNames {
+        layout: choice CageLayout = "none", choice::<CageLayout>() => layout,
+            "none (open air) or hexagon: vertical poles at the vertices of a hexagon around the origin (paper Fig. 7E)";
+        spacing_mm: real f64 = 95.0, pos(10_000.0) => spacing * MILLI,
+            "face-to-face distance of the hexagon (paper: 9.5 cm, 60 % of the 155 mm span)";
+        pole_diameter_mm: real f64 = 3.0, pos(100.0) => pole_diameter * MILLI,
+            "pole diameter (not in the paper; chosen: a 3 mm carbon rod)";
+        height_mm: real f64 = 300.0, pos(100_000.0) => height * MILLI,
+            "pole height = the cage's open top above the floor (not in the paper; chosen, docs/freeflight.md)";
+        yaw_deg: real f64 = 0.0, real(-360.0, 360.0) => yaw * DEGREE,
+            "azimuth of the first pole from the world x axis";
+        contact_stiffness_n_per_mm: real f64 = 40.0, pos(1e6) => contact_stiffness * KILO,
+            "local penalty stiffness of a contact with a pole (Fig. 4's obstacle stiffness at its 50 mm lever arm)";
+        contact_damping_n_s_per_m: real f64 = 10.0, real(0.0, 1e5) => contact_damping,
+            "local contact damping (Fig. 4's obstacle damping at its 50 mm lever arm)";
+        friction: real f64 = 0.3, real(0.0, 2.0) => friction,
+            "Coulomb friction coefficient, wing and body on a pole (carbon on carbon, chosen)";
+        slide_speed_mm_per_s: real f64 = 10.0, pos(1e5) => slide_speed * MILLI,
+            "sliding speed of the tanh regularisation of Coulomb friction";
+        wing: choice CageWing = "compliant", choice::<CageWing>() => wing,
+            "wing–pole contact: compliant (spar bending, tip slip) or rigid (a stiff stop)";
+        spar_diameter_mm: real f64 = 0.9, pos(20.0) => spar_diameter * MILLI,
+            "leading-edge spar, solid carbon rod (0.9 mm at 1550 kg/m³ = wing.spar_g_per_m's 1 g/m)";
+        spar_modulus_gpa: real f64 = 110.0, pos(1e4) => spar_modulus * GIGA,
+            "spar Young's modulus (pultruded unidirectional carbon rod, ≈ 110 GPa)";
+        body_radius_mm: real f64 = 20.0, pos(1000.0) => body_radius * MILLI,
+            "body–pole contact: radius of the body's capsule (the dampers' 40 mm sails, PHYSICS-NOTES §6)";
+        body_below_mm: real f64 = 100.0, real(0.0, 1000.0) => body_below * MILLI,
+            "body–pole contact: capsule axis from the CoM down to the bottom (200 mm body, PHYSICS-NOTES §6)";
+        body_above_mm: real f64 = 100.0, real(0.0, 1000.0) => body_above * MILLI,
+            "body–pole contact: capsule axis from the CoM up to the top";
     }
 }
 

@@ -39,15 +39,16 @@ pub use crate::config::keys::Value;
 use crate::config::keys::{KeySpec, Kind};
 pub use crate::config::params::Fidelity;
 use crate::config::params::{
-    spec, AdcSi, AveragedModel, BridgeSi, CalibrationForm, CalibrationSi, ControlSi, CouplingSi,
-    DsaDiscretization, DsaSi, EstimatorMethod, EstimatorSi, MapperMode, MapperSi, MotorSi,
-    ObstacleMode, ObstacleSi, Params, RlCompensationMode, SensorSi, Si, SimSi, Strings, SyncSi,
-    TrackwaySi, WingModel, WingPlanform, WingSi, KEY, KEYS,
+    spec, AdcSi, AveragedModel, BridgeSi, CageLayout, CageSi, CageWing, CalibrationForm,
+    CalibrationSi, ControlSi, CouplingSi, DsaDiscretization, DsaSi, EstimatorMethod, EstimatorSi,
+    MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params, RlCompensationMode, SensorSi,
+    Si, SimSi, Strings, SyncSi, TrackwaySi, WingModel, WingPlanform, WingSi, KEY, KEYS,
 };
 use crate::config::units::{MICRO, MILLI, NANO};
 use crate::error::SimError;
 use crate::plant::adc::AdcParams;
 use crate::plant::blade_element::{BladeElementWing, Planform};
+use crate::plant::cage::{BodyShape, Cage, ContactLaw, WingYield};
 use crate::plant::contact::Obstacle;
 use crate::plant::coupling::CrossedStrings;
 use crate::plant::force_sensor::KaiserLowpass;
@@ -563,6 +564,66 @@ impl Scenario {
             o.t_on,
             o.t_off,
         ))
+    }
+
+    /// The free-flight cage of `cage.*` (`None`: `cage.layout = "none"`, open air).
+    #[must_use]
+    pub fn cage(&self) -> Option<Cage> {
+        let c = &self.si.cage;
+        if c.layout != CageLayout::Hexagon {
+            return None;
+        }
+        Some(Cage::hexagon(
+            c.spacing,
+            c.yaw,
+            0.5 * c.pole_diameter,
+            c.height,
+            0.5 * c.spar_diameter,
+            self.contact_law(),
+            self.wing_yield(),
+        ))
+    }
+
+    /// Section `cage` in SI (`Scenario::cage` builds the cage itself).
+    #[must_use]
+    pub fn cage_si(&self) -> &CageSi {
+        &self.si.cage
+    }
+
+    /// The wing–pole and body contact law of `cage.*`.
+    #[must_use]
+    pub fn contact_law(&self) -> ContactLaw {
+        let c = &self.si.cage;
+        ContactLaw {
+            stiffness: c.contact_stiffness,
+            damping: c.contact_damping,
+            friction: c.friction,
+            slide_speed: c.slide_speed,
+        }
+    }
+
+    /// How the wing yields to a pole (`cage.wing`): the spar's `EI = E π d⁴/64` when
+    /// compliant.
+    #[must_use]
+    pub fn wing_yield(&self) -> WingYield {
+        let c = &self.si.cage;
+        match c.wing {
+            CageWing::Rigid => WingYield::Rigid,
+            CageWing::Compliant => WingYield::Compliant {
+                rigidity: c.spar_modulus * std::f64::consts::PI * c.spar_diameter.powi(4) / 64.0,
+            },
+        }
+    }
+
+    /// The body's contact capsule (`cage.body_*`).
+    #[must_use]
+    pub fn body_shape(&self) -> BodyShape {
+        let c = &self.si.cage;
+        BodyShape {
+            radius: c.body_radius,
+            below: c.body_below,
+            above: c.body_above,
+        }
     }
 
     /// The force sensor's FIR at the PWM (sample) rate.

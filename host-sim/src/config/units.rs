@@ -59,6 +59,11 @@ pub const KILO: Scale = Scale {
     to_si: 1e3,
     from_si: 1e-3,
 };
+/// G… (GPa → Pa).
+pub const GIGA: Scale = Scale {
+    to_si: 1e9,
+    from_si: 1e-9,
+};
 /// m… (mm → m, N·mm → N·m, mV → V).
 pub const MILLI: Scale = Scale {
     to_si: N_MM,

@@ -5,7 +5,8 @@
 //!   [`wing`]: `I φ'' + b φ' + Γ|φ'|φ' + k φ = τ` with stroke stops; [`blade_element`]:
 //!   the wing's geometry, quasi-steady lift and drag, passive pitch (`wing.model`);
 //!   [`contact`]: the rigid obstacle of Fig. 4 (penalty contact); [`coupling`]: the crossed
-//!   strings of Fig. 5; [`hold`]: a hand holding the wing (issue 9's catch); [`force_sensor`]:
+//!   strings of Fig. 5; [`cage`]: the free-flight cage of Fig. 7E (wing–pole contact with
+//!   the wing's compliance and friction, body contact); [`hold`]: a hand holding the wing (issue 9's catch); [`force_sensor`]:
 //!   the load cell and its Kaiser FIR; [`trackway`]: the body on the vertical rails of Fig. 6
 //!   (floor, top stop, friction, tether).
 //! - [`fidelity`]: the motor + wing plant at two fidelities behind one interface (averaged:
@@ -14,6 +15,7 @@
 
 pub mod adc;
 pub mod blade_element;
+pub mod cage;
 pub mod contact;
 pub mod coupling;
 pub mod fidelity;

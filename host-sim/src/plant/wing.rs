@@ -35,6 +35,7 @@
 //! consistent with the trajectory to the order of the method.
 
 use crate::plant::blade_element::QuasiSteady;
+use crate::plant::cage::{PoleImpulses, PoleStops};
 use crate::plant::contact::Obstacle;
 use crate::plant::coupling::{CrossedStrings, Side};
 use crate::plant::hold::Hold;
@@ -48,7 +49,33 @@ pub const COULOMB_SMOOTHING_RAD_S: f64 = 0.5;
 /// bound only approximates.
 pub const RK4_STABLE_H_LAMBDA: f64 = 2.5;
 
+/// The crossed strings as seen from one shaft, the other wing's state frozen for the step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StringsLink {
+    /// Geometry and stiffness.
+    pub strings: CrossedStrings,
+    /// Which wing this shaft is.
+    pub side: Side,
+    /// The other wing's stroke angle (rad).
+    pub other_phi: f64,
+    /// The other wing's stroke velocity (rad/s).
+    pub other_omega: f64,
+}
+
+impl StringsLink {
+    /// The strings' torque on this shaft's left-hand side (N·m).
+    #[inline]
+    #[must_use]
+    pub fn torque(&self, phi: f64, omega: f64) -> f64 {
+        self.strings
+            .torque_on_damped(self.side, phi, self.other_phi, omega, self.other_omega)
+    }
+}
+
 /// An external load on the output shaft.
+// `Poles` holds its fixed-capacity stops inline (no allocation per period), so it is the
+// largest variant; a `Load` is set once per period, not copied per step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Load {
     /// Nothing attached.
@@ -81,6 +108,15 @@ pub enum Load {
         /// The other wing's stroke velocity (rad/s).
         other_omega: f64,
     },
+    /// The cage's poles in the swept path (compliant wing, friction; [`crate::plant::cage`]),
+    /// optionally with the crossed strings. Each stop's impulses are integrated into
+    /// [`MechEnergy::poles`].
+    Poles {
+        /// This period's stops.
+        stops: PoleStops,
+        /// The crossed strings, if coupled.
+        strings: Option<StringsLink>,
+    },
 }
 
 impl Load {
@@ -107,6 +143,9 @@ impl Load {
                 obstacle.torque(phi, omega)
                     + strings.torque_on_damped(side, phi, other_phi, omega, other_omega)
             }
+            Load::Poles { stops, strings } => {
+                stops.torque(phi, omega) + strings.map_or(0.0, |l| l.torque(phi, omega))
+            }
         }
     }
 
@@ -116,6 +155,7 @@ impl Load {
     pub fn near_contact(&self, phi: f64, margin: f64) -> bool {
         match *self {
             Load::Obstacle(o) | Load::ObstacleAndStrings { obstacle: o, .. } => o.near(phi, margin),
+            Load::Poles { stops, .. } => stops.near(phi, margin),
             _ => false,
         }
     }
@@ -192,6 +232,9 @@ pub struct MechEnergy {
     pub load_impulse: f64,
     /// Impulse of the wing's lift, `∫ L dt` (N·s; 0 for the lumped wing, which has no lift).
     pub lift_impulse: f64,
+    /// Impulses of the cage's pole contacts, slot by slot of the `Load::Poles` stops
+    /// (N·s; zero without poles).
+    pub poles: PoleImpulses,
 }
 
 impl MechEnergy {
@@ -326,6 +369,18 @@ impl Mechanics {
                 c += strings.damping * d2;
                 k += strings.stiffness * d2;
             }
+            Load::Poles { stops, strings } => {
+                if near {
+                    let (kp, cp) = stops.stiffness_damping_bound();
+                    k += kp;
+                    c += cp;
+                }
+                if let Some(l) = strings {
+                    let d2 = l.strings.arm * l.strings.arm;
+                    c += l.strings.damping * d2;
+                    k += l.strings.stiffness * d2;
+                }
+            }
             _ => {}
         }
         c / self.inertia + (k / self.inertia).sqrt()
@@ -388,6 +443,20 @@ impl Mechanics {
         let (k3, p3) = f(0.5 * h, s.phi + 0.5 * h * k2[0], s.omega + 0.5 * h * k2[1]);
         let (k4, p4) = f(h, s.phi + h * k3[0], s.omega + h * k3[1]);
         let w = h / 6.0;
+        if let Load::Poles { stops, .. } = &self.load {
+            // Each stop's impulses with the method's weights, at the four stage states.
+            let x = [
+                (s.phi, s.omega, w),
+                (s.phi + 0.5 * h * k1[0], s.omega + 0.5 * h * k1[1], 2.0 * w),
+                (s.phi + 0.5 * h * k2[0], s.omega + 0.5 * h * k2[1], 2.0 * w),
+                (s.phi + h * k3[0], s.omega + h * k3[1], w),
+            ];
+            for (i, st) in stops.stops().iter().enumerate() {
+                for &(phi, omega, wi) in &x {
+                    e.poles.add(i, wi, &stops.stop_force(st, phi, omega));
+                }
+            }
+        }
         s.phi += w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
         s.omega += w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
         let q = |j: usize| w * (p1[j] + 2.0 * p2[j] + 2.0 * p3[j] + p4[j]);
