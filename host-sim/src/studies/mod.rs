@@ -10,6 +10,8 @@
 //! - [`inertia_ratio`]: two wings of unequal inertia (Fig. 5G,H).
 //! - [`damage`]: wing damage, dSA against an untuned synchronous drive (Fig. 6C,D).
 //! - [`trackway`]: the robot on the vertical trackway, two wings lifting a body (Fig. 6B,E).
+//! - [`pole_strike`]: one wing striking a cage pole every stroke, rigid against compliant,
+//!   dSA against sync: the lift kept (issue 11, the number behind Fig. 7).
 //! - [`calibrate`](mod@calibrate): the back-EMF → speed calibration run and its monotone
 //!   fit (a QP solved with Clarabel; Methods).
 //! - [`identify`]: wing and motor parameters from a log (constrained least squares with
@@ -24,6 +26,7 @@ pub mod identify;
 pub mod inertia_beam;
 pub mod inertia_ratio;
 pub mod pair;
+pub mod pole_strike;
 pub mod stability;
 pub mod sweep;
 pub mod trackway;
