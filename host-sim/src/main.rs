@@ -11,6 +11,8 @@
 //! dsa-sim pair [SCENARIO.toml] [--set key=value]... [--out pair.mcap] [--json]
 //! dsa-sim inertia-ratio [SCENARIO.toml] --ratios 0.88,1,1.23 [--out fig5gh.csv]
 //! dsa-sim damage [SCENARIO.toml] --cuts 0,0.25,0.5 [--out fig6.csv]
+//! dsa-sim pole-strike [SCENARIO.toml] --azimuth-deg 20 --distances-mm 15,45,70,75
+//!             [--t-on-s 0.5] [--json]
 //! dsa-sim keys [--json]
 //! dsa-sim completions bash|zsh|fish|elvish|powershell
 //! ```
@@ -85,6 +87,9 @@ enum Cmd {
     /// Paper Fig. 6C,D: wing cuts, dSA vs a synchronous drive kept at the intact dSA
     /// frequency and stroke, to a CSV.
     Damage(DamageArgs),
+    /// Issue 11: one wing striking a cage pole every stroke, rigid vs compliant wing, dSA
+    /// vs sync at the free dSA frequency: the lift kept (Markdown table or JSON).
+    PoleStrike(PoleStrikeArgs),
     /// Paper Fig. 6B,E: the robot on the vertical trackway, lifted by both wings
     /// (`wing.model = "blade_element"`): height over time, climb time, steady height.
     Trackway(TrackwayArgs),
@@ -181,6 +186,25 @@ struct CollisionsArgs {
     /// CSV output path; `-` or none: standard output.
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+// `dsa-sim pole-strike`.
+#[derive(Args)]
+struct PoleStrikeArgs {
+    #[command(flatten)]
+    s: ScenarioArgs,
+    /// Pole azimuth from the wing's φ = 0 direction (°).
+    #[arg(long = "azimuth-deg", allow_hyphen_values = true, default_value_t = 20.0)]
+    azimuth_deg: f64,
+    /// Pole distances from the stroke axis (mm), comma separated.
+    #[arg(long = "distances-mm", value_delimiter = ',', default_value = "15,45,70,75")]
+    distances_mm: Vec<f64>,
+    /// When the pole is put in place (s), before the analysis window.
+    #[arg(long = "t-on-s", default_value_t = 0.5)]
+    t_on_s: f64,
+    /// Print JSON instead of the Markdown table.
+    #[arg(long)]
+    json: bool,
 }
 
 // `dsa-sim pair`.
@@ -336,6 +360,7 @@ fn main() -> ExitCode {
         Cmd::Stability(a) => cmd_stability(a),
         Cmd::Calibrate(a) => cmd_calibrate(a),
         Cmd::Collisions(a) => cmd_collisions(a),
+        Cmd::PoleStrike(a) => cmd_pole_strike(a),
         Cmd::Pair(a) => cmd_pair(a),
         Cmd::InertiaRatio(a) => cmd_inertia_ratio(a),
         Cmd::Damage(a) => cmd_damage(a),
@@ -590,6 +615,31 @@ fn cmd_collisions(a: CollisionsArgs) -> CmdResult {
         "unobstructed dSA {:.2} Hz, {:.1}° (synchronous drive at that frequency)",
         sw.free_frequency_hz,
         sw.free_amplitude_deg
+    );
+    Ok(())
+}
+
+fn cmd_pole_strike(a: PoleStrikeArgs) -> CmdResult {
+    let base = a.s.load()?;
+    if !(a.azimuth_deg.abs() <= 180.0) {
+        return Err(SimError::invalid("--azimuth-deg", a.azimuth_deg, "must be in [-180, 180]").into());
+    }
+    let d: Vec<f64> = a.distances_mm.iter().map(|x| x * 1e-3).collect();
+    let t = dsa_sim::studies::pole_strike::pole_strike(
+        &base,
+        a.azimuth_deg.to_radians(),
+        &d,
+        a.t_on_s,
+    )?;
+    if a.json {
+        return print_json(&t, SimError::Request);
+    }
+    out!("{}", t.to_markdown());
+    note!(
+        "free dSA {} / {:.1} mN, free sync {:.1} mN (at that frequency)",
+        hz(t.free[0].frequency_hz),
+        t.free[0].lift_mn,
+        t.free[1].lift_mn
     );
     Ok(())
 }
