@@ -194,10 +194,18 @@ struct PoleStrikeArgs {
     #[command(flatten)]
     s: ScenarioArgs,
     /// Pole azimuth from the wing's φ = 0 direction (°).
-    #[arg(long = "azimuth-deg", allow_hyphen_values = true, default_value_t = 20.0)]
+    #[arg(
+        long = "azimuth-deg",
+        allow_hyphen_values = true,
+        default_value_t = 20.0
+    )]
     azimuth_deg: f64,
     /// Pole distances from the stroke axis (mm), comma separated.
-    #[arg(long = "distances-mm", value_delimiter = ',', default_value = "15,45,70,75")]
+    #[arg(
+        long = "distances-mm",
+        value_delimiter = ',',
+        default_value = "15,45,70,75"
+    )]
     distances_mm: Vec<f64>,
     /// When the pole is put in place (s), before the analysis window.
     #[arg(long = "t-on-s", default_value_t = 0.5)]
@@ -621,8 +629,10 @@ fn cmd_collisions(a: CollisionsArgs) -> CmdResult {
 
 fn cmd_pole_strike(a: PoleStrikeArgs) -> CmdResult {
     let base = a.s.load()?;
-    if !(a.azimuth_deg.abs() <= 180.0) {
-        return Err(SimError::invalid("--azimuth-deg", a.azimuth_deg, "must be in [-180, 180]").into());
+    if !a.azimuth_deg.is_finite() || a.azimuth_deg.abs() > 180.0 {
+        return Err(
+            SimError::invalid("--azimuth-deg", a.azimuth_deg, "must be in [-180, 180]").into(),
+        );
     }
     let d: Vec<f64> = a.distances_mm.iter().map(|x| x * 1e-3).collect();
     let t = dsa_sim::studies::pole_strike::pole_strike(

@@ -280,7 +280,7 @@ impl Mechanics {
     #[inline]
     fn passive_loaded(&self, phi: f64, omega: f64) -> (f64, [f64; 4], f64) {
         let (t, p) = self.passive(phi, omega);
-        if let (Load::Free, None) = (self.load, self.hold) {
+        if matches!(self.load, Load::Free) && self.hold.is_none() {
             (t, p, 0.0)
         } else {
             let mut l = self.load.torque(phi, omega);

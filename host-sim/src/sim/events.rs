@@ -20,6 +20,9 @@ use crate::plant::hold::Hold;
 use crate::plant::wing::{Load, MechState};
 
 /// One change an event makes before a period.
+// `Load` carries the cage's fixed-capacity pole stops inline (no allocation per period);
+// a change is emitted a few times per run, not per step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Change {
     /// Attach this external load to the shaft from now on.
