@@ -245,6 +245,17 @@ impl MechEnergy {
     }
 }
 
+/// Adds each stop's impulses over one RK4 step, `x` the four stage states `(φ, ω)` with
+/// the method's weights. Kept out of line: the step without poles stays as small as before.
+#[inline(never)]
+fn pole_impulses(stops: &PoleStops, x: &[(f64, f64, f64); 4], acc: &mut PoleImpulses) {
+    for (i, st) in stops.stops().iter().enumerate() {
+        for &(phi, omega, wi) in x {
+            acc.add(i, wi, &stops.stop_force(st, phi, omega));
+        }
+    }
+}
+
 impl Mechanics {
     /// Passive torque (everything except the motor) on the left-hand side, and the powers
     /// `(viscous, aero, coulomb, stop_damping)` it dissipates.
@@ -451,11 +462,7 @@ impl Mechanics {
                 (s.phi + 0.5 * h * k2[0], s.omega + 0.5 * h * k2[1], 2.0 * w),
                 (s.phi + h * k3[0], s.omega + h * k3[1], w),
             ];
-            for (i, st) in stops.stops().iter().enumerate() {
-                for &(phi, omega, wi) in &x {
-                    e.poles.add(i, wi, &stops.stop_force(st, phi, omega));
-                }
-            }
+            pole_impulses(stops, &x, &mut e.poles);
         }
         s.phi += w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
         s.omega += w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
