@@ -193,6 +193,35 @@ fn strike_errors_name_the_field() {
     };
     let e = strike_run(&base(), Some(&late)).unwrap_err().to_string();
     assert!(e.contains("t_on") && e.contains("[0, 0.6"), "{e}");
+    // A contact too stiff to integrate is refused before the run, naming the key.
+    let mut stiff = base();
+    stiff
+        .edit(|p| p.cage.contact_damping_n_s_per_m = 1e5)
+        .unwrap();
+    let ok = PolePlace {
+        distance: 0.05,
+        azimuth: 0.3,
+        t_on: 0.5,
+    };
+    let e = strike_run(&stiff, Some(&ok)).unwrap_err().to_string();
+    assert!(
+        e.contains(KEY.cage.contact_damping_n_s_per_m) && e.contains("RK4"),
+        "{e}"
+    );
+    // The hexagon of cage.*: six poles on the circumradius 95/√3 mm.
+    let mut hex = base();
+    hex.edit(|p| p.cage.layout = dsa_sim::config::params::CageLayout::Hexagon)
+        .unwrap();
+    let cage = hex.cage().expect("a cage");
+    assert_eq!(cage.poles.len(), 6);
+    for p in &cage.poles {
+        assert!((p[0].hypot(p[1]) - 0.095 / 3f64.sqrt()).abs() < 1e-12);
+    }
+    let e = hex
+        .edit(|p| p.cage.contact_damping_n_s_per_m = 1e5)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(KEY.cage.contact_damping_n_s_per_m), "{e}");
     let mut s = base();
     let e = s
         .edit(|p| p.cage.spacing_mm = -1.0)

@@ -15,6 +15,7 @@
 //! | supply window, analysis window, obstacle times, sensor Nyquist | the two keys |
 //! | force-sensor FIR order ≤ [`MAX_ORDER`] | `sensor.passband_hz`, `sensor.stopband_db`, `sensor.steepness`, `control.pwm_hz` |
 //! | stiffest mode: ≤ [`MAX_SUBSTEPS_PER_PERIOD`] stable RK4 steps per period | the inertia keys (the blade-element wing's geometry and densities) and the stiff terms' keys |
+//! | with a cage: the same for a rigid pole contact at the wing tip ([`check_cage_stiffness`]) | `cage.contact_stiffness_n_per_mm`, `cage.contact_damping_n_s_per_m`, the inertia keys, `control.pwm_hz` |
 //!
 //! dsa-core checks the same rules in `f32` afterwards; its errors are translated by
 //! [`crate::config::core_error`].
@@ -26,6 +27,7 @@ use crate::config::params::RlCompensationMode;
 use crate::config::params::{spec, EstimatorMethod, WingModel, KEY, KEYS};
 use crate::config::scenario::Scenario;
 use crate::error::SimError;
+use crate::plant::cage::{PoleStop, PoleStops, WingYield};
 use crate::plant::force_sensor::{kaiser_order, MAX_ORDER};
 use crate::plant::wing::{Load, MechState};
 use crate::plant::MAX_SUBSTEPS_PER_PERIOD;
@@ -95,6 +97,9 @@ pub const RULE_KEYS: &[&[&str]] = &[
         KEY.wing.elements,
         KEY.wing.hinge_viscous_n_mm_s_per_rad,
         KEY.wing.hinge_coulomb_n_mm,
+        KEY.cage.layout,
+        KEY.cage.contact_stiffness_n_per_mm,
+        KEY.cage.contact_damping_n_s_per_m,
     ],
 ];
 
@@ -324,7 +329,51 @@ pub fn check(s: &Scenario) -> Result<(), SimError> {
         ));
     }
 
-    check_stiffness(s)
+    check_stiffness(s)?;
+    if s.cage().is_some() {
+        check_cage_stiffness(s)?;
+    }
+    Ok(())
+}
+
+/// The stiffest pole contact a wing can meet — rigid, at the tip (lever `r_tip`: stiffness
+/// `k_c r_tip²`, damping `c_c r_tip²`) — must be integrable within
+/// [`MAX_SUBSTEPS_PER_PERIOD`] stable RK4 steps per period. Checked for `cage.layout =
+/// "hexagon"` and by the pole-strike study (which uses the `cage.*` contact without the
+/// layout).
+pub fn check_cage_stiffness(s: &Scenario) -> Result<(), SimError> {
+    let mut m = s.plant_model();
+    let w = s.blade_element_wing();
+    let r_tip = w.root_offset + w.length;
+    let mut stops = PoleStops::empty(s.contact_law(), WingYield::Rigid);
+    stops.push(PoleStop {
+        lever: r_tip,
+        ..PoleStop::default()
+    });
+    m.mech.load = Load::Poles {
+        stops,
+        strings: None,
+    };
+    let h = m.stable_step(MechState::default(), true);
+    let need = s.period_s() / h;
+    if need <= MAX_SUBSTEPS_PER_PERIOD as f64 {
+        return Ok(());
+    }
+    Err(cross(
+        s,
+        &[
+            KEY.cage.contact_damping_n_s_per_m,
+            KEY.cage.contact_stiffness_n_per_mm,
+            KEY.control.pwm_hz,
+        ],
+        format_args!(
+            "a rigid pole contact at the wing tip ({} mm) needs RK4 steps ≤ {} s to stay stable, {} per PWM period, more than the {} allowed",
+            g(r_tip * 1e3),
+            g(h),
+            g(need.ceil()),
+            MAX_SUBSTEPS_PER_PERIOD
+        ),
+    ))
 }
 
 /// The stiffest mode of the mechanics (in contact with the stop and the obstacle, at rest)

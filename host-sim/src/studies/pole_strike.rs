@@ -190,6 +190,9 @@ pub fn strike_cage(s: &Scenario, place: &PolePlace) -> Cage {
 
 fn check(s: &Scenario, place: Option<&PolePlace>) -> Result<(), SimError> {
     s.check_consistency()?;
+    if place.is_some() {
+        crate::config::rules::check_cage_stiffness(s)?;
+    }
     if s.params().wing.model != WingModel::BladeElement {
         return Err(SimError::invalid(
             KEY.wing.model,
