@@ -142,6 +142,26 @@ pub struct WingFrame {
 }
 
 impl WingFrame {
+    /// The frame of a wing mounted on a body at `pose` (body → world): `hinge`, `axis` and
+    /// `zero` in the body frame, span `[r_root, r_tip]` (m).
+    #[must_use]
+    pub fn from_body(
+        pose: &Isometry3<f64>,
+        hinge: &Point3<f64>,
+        axis: &Unit<Vector3<f64>>,
+        zero: &Unit<Vector3<f64>>,
+        r_root: f64,
+        r_tip: f64,
+    ) -> WingFrame {
+        WingFrame {
+            hinge: pose * hinge,
+            axis: pose.rotation * *axis,
+            zero: pose.rotation * *zero,
+            r_root,
+            r_tip,
+        }
+    }
+
     /// Spanwise direction `ê(φ) = cos φ ẑ₀ + sin φ (â × ẑ₀)`.
     #[must_use]
     pub fn span_dir(&self, phi: f64) -> Vector3<f64> {
@@ -1034,6 +1054,46 @@ mod tests {
             let expect_m = (st.point - w.hinge).cross(&expect);
             assert!((m - expect_m).norm() < 1e-15);
         }
+    }
+
+    // A wing on a body yawed by 90° about z: its φ = 0 direction turns from +x to +y, so a
+    // pole on the world +y axis is crossed at φ = 0 (independent: the rotation of x̂ by
+    // 90° about ẑ is ŷ); the hinge moves with the body.
+    #[test]
+    fn frame_from_a_yawed_body() {
+        let pose = Isometry3::new(Vector3::new(0.01, 0.0, 0.1), Vector3::z() * FRAC_PI_2);
+        let w = WingFrame::from_body(
+            &pose,
+            &Point3::new(0.0, 0.0, 0.015),
+            &Vector3::z_axis(),
+            &Vector3::x_axis(),
+            0.0075,
+            0.0775,
+        );
+        assert!((w.hinge - Point3::new(0.01, 0.0, 0.115)).norm() < 1e-15);
+        assert!((w.zero.into_inner() - Vector3::y()).norm() < 1e-15);
+        let c = one_pole(0.01, 0.05, WingYield::Rigid, 0.0);
+        let st = c
+            .wing_stops(&w, -0.5, &PoleStops::empty(c.law, c.wing))
+            .stops()[0];
+        assert!(st.centre.abs() < 1e-12 && (st.radius - 0.05).abs() < 1e-12);
+    }
+
+    // A body tilted about y leans its top toward a pole at +x: the pole touches the upper
+    // half and pushes −x there, above the CoM, so the torque about the CoM is about −y
+    // (r × F with r = (·, 0, +), F = (−, 0, 0) gives a −y component).
+    #[test]
+    fn pole_on_the_upper_half_tips_the_body_back() {
+        let c = one_pole(0.045, 0.0, WingYield::Rigid, 0.0);
+        let body = BodyShape {
+            radius: 0.02,
+            below: 0.1,
+            above: 0.1,
+        };
+        let pose = Isometry3::new(Vector3::new(0.0, 0.0, 0.15), Vector3::y() * 0.3);
+        let (f, tq) = c.body_contact(&pose, &Vector3::zeros(), &Vector3::zeros(), &body);
+        assert!(f.x < 0.0 && f.y.abs() < 1e-12 && f.z.abs() < 1e-12, "{f:?}");
+        assert!(tq.y < 0.0 && tq.x.abs() < 1e-12, "{tq:?}");
     }
 
     // Body contact: a body pressed against a pole is pushed out along the horizontal from
