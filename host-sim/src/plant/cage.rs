@@ -1056,6 +1056,33 @@ mod tests {
         }
     }
 
+    // More poles in reach than the fixed capacity: a ring of 8 poles at 50 mm around the
+    // hinge, the wing at φ = 0.1: the 4 kept are the nearest in angle (0°, ±45°, and one of
+    // ±90° — ties broken by order — all within 90° + 0.1 rad of φ), each once.
+    #[test]
+    fn capacity_keeps_the_nearest_poles() {
+        let mut c = one_pole(0.0, 0.0, WingYield::Rigid, 0.0);
+        c.poles = (0..8)
+            .map(|k| {
+                let a = f64::from(k) * PI / 4.0;
+                [0.05 * a.cos(), 0.05 * a.sin()]
+            })
+            .collect();
+        let w = flat_frame(Point3::new(0.0, 0.0, 0.1));
+        let s = c.wing_stops(&w, 0.1, &PoleStops::empty(c.law, c.wing));
+        assert_eq!(s.stops().len(), MAX_STOPS);
+        let mut got: Vec<usize> = s.stops().iter().map(|st| st.pole).collect();
+        got.sort_unstable();
+        got.dedup();
+        assert_eq!(got.len(), MAX_STOPS);
+        for st in s.stops() {
+            assert!((st.centre - 0.1).abs() <= FRAC_PI_2 + 0.1 + 1e-12, "{st:?}");
+        }
+        for want in [0, 1, 7] {
+            assert!(got.contains(&want), "{got:?}");
+        }
+    }
+
     // A wing on a body yawed by 90° about z: its φ = 0 direction turns from +x to +y, so a
     // pole on the world +y axis is crossed at φ = 0 (independent: the rotation of x̂ by
     // 90° about ẑ is ŷ); the hinge moves with the body.
