@@ -456,10 +456,12 @@ fn fly<P: Plant>(
     let k_sink = k_release + (f.sinking_after / period).round() as u64;
     // The hand lets go of the wings at `catch.t_off_s` and of the body `flight.release_s`
     // later, once the wings flap again (the takeoff's protocol).
-    let catch = ls.catch_event().map(|(_, on, off)| {
+    let total = f.release + f.duration;
+    let c = &s.params().catch;
+    let catch = (c.t_on_s < total && c.t_off_s > c.t_on_s).then(|| {
         (
-            (on / period).round() as u64,
-            ((off + f.release) / period).round() as u64,
+            (c.t_on_s / period).round() as u64,
+            ((c.t_off_s + f.release) / period).round() as u64,
         )
     });
     let mass = af.body.mass;
