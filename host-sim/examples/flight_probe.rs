@@ -16,6 +16,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         s.set_from_text(k, v)?;
     }
     s.check_consistency()?;
+    let af = dsa_sim::studies::flight::Airframe::of(&s)?;
+    println!(
+        "mass {:.4} g, com z {:.2} mm, J diag {:.3e} {:.3e} {:.3e}, offdiag max {:.1e}, foot {:.1} mm, c {:.1} g mm2, r_cp {:.2} mm, chord {:.2} mm",
+        af.body.mass * 1e3,
+        af.body.centre_of_mass.z * 1e3,
+        af.body.inertia[(0, 0)],
+        af.body.inertia[(1, 1)],
+        af.body.inertia[(2, 2)],
+        af.body.inertia[(0, 1)].abs().max(af.body.inertia[(0, 2)].abs()).max(af.body.inertia[(1, 2)].abs()),
+        af.foot * 1e3,
+        af.rotor_coupling * 1e9,
+        af.pressure_centre.radius * 1e3,
+        af.pressure_centre.chord * 1e3
+    );
+    if let Some(d) = af.dampers {
+        println!(
+            "disk {:.4} m2, upper z {:.1} mm inflow {:.3}, lower z {:.1} mm inflow {:.3}, vi(49 mN) {:.3} m/s",
+            d.disk_area,
+            d.upper.z * 1e3,
+            d.upper.inflow,
+            d.lower.z * 1e3,
+            d.lower.inflow,
+            d.induced_velocity(0.049)
+        );
+    }
     let r = simulate_flight(&s, &Release::default(), &RunOptions::default())?;
     println!("t_s height_mm vz_m_s tilt_deg roll pitch yaw wx wy wz lift_l_mn lift_r_mn x_mm y_mm");
     let z0 = r.pose[0].translation.vector.z;
