@@ -122,7 +122,7 @@ impl RigidBody {
     #[must_use]
     pub fn from_parts(parts: &[Part]) -> Option<RigidBody> {
         let mass: f64 = parts.iter().map(|p| p.mass).sum();
-        if !(mass > 0.0) {
+        if mass.is_nan() || mass <= 0.0 {
             return None;
         }
         let com = parts
