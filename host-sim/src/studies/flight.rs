@@ -27,7 +27,7 @@
 
 use std::time::Instant;
 
-use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Unit, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::config::params::{CatchHolds, DamperModel, WingModel, KEY};
@@ -35,13 +35,17 @@ use crate::config::scenario::{Fidelity, Scenario};
 use crate::error::SimError;
 use crate::plant::blade_element::{PressureCentre, QuasiSteady, StrokeLoad};
 use crate::plant::body::{pose, BodyState, Part, RigidBody};
+use crate::plant::cage::{Cage, PoleStops, WingFrame};
 use crate::plant::coupling::Side;
 use crate::plant::dampers::{Damper, Dampers};
 use crate::plant::trackway::G;
-use crate::plant::wing::{Aero, Load, MechState};
+use crate::plant::wing::{Aero, Load, MechState, StringsLink};
 use crate::plant::Plant;
 use crate::sim::run::check_finite;
 use crate::sim::{Run, RunOptions, ScenarioLoop, Summary};
+
+/// Body steps per PWM period with a cage (its stiff body contact; 25 µs steps).
+pub const CONTACT_SUBSTEPS: u32 = 20;
 
 /// Release conditions of one flight (SI, world frame z up, origin at the cage centre on
 /// the floor).
@@ -141,6 +145,12 @@ pub struct FlightRun {
     /// Both wings' torque on the body about its centre of mass, aerodynamic and inertial
     /// reaction (body frame, N·m; empty unless recorded).
     pub wing_torque_nm: Vec<Vector3<f64>>,
+    /// The poles' period-mean force on each wing's robot side `[left, right]` (world, N;
+    /// zero without a cage; empty unless recorded).
+    pub pole_force_n: Vec<[Vector3<f64>; 2]>,
+    /// The cage's body contact force, poles and floor (world, N; zero without a cage;
+    /// empty unless recorded).
+    pub body_contact_n: Vec<Vector3<f64>>,
     /// The time the flight starts, `flight.release_s` (s).
     pub release_s: f64,
     /// Left wing.
@@ -172,6 +182,8 @@ pub struct Airframe {
     pub rotor_coupling: f64,
     /// Where the wing's force acts.
     pub pressure_centre: PressureCentre,
+    /// Span coordinates of the wing root and tip from the stroke axis (m).
+    pub span: [f64; 2],
 }
 
 impl Airframe {
@@ -251,7 +263,21 @@ impl Airframe {
             foot,
             rotor_coupling,
             pressure_centre: wing.pressure_centre(),
+            span: [wing.root_offset, wing.root_offset + len],
         })
+    }
+
+    /// Wing `i`'s [`WingFrame`] (world) with the body at `pose`.
+    #[must_use]
+    pub fn wing_frame(&self, i: usize, pose: &Isometry3<f64>) -> WingFrame {
+        WingFrame::from_body(
+            pose,
+            &Point3::from(self.hinge[i]),
+            &Vector3::z_axis(),
+            &Unit::new_normalize(self.zero[i]),
+            self.span[0],
+            self.span[1],
+        )
     }
 
     /// Wing `i`'s stroke-frame → body-frame rotation (columns: zero direction, `z × zero`,
@@ -430,16 +456,27 @@ fn fly<P: Plant>(
     let k_sink = k_release + (f.sinking_after / period).round() as u64;
     // The hand lets go of the wings at `catch.t_off_s` and of the body `flight.release_s`
     // later, once the wings flap again (the takeoff's protocol).
-    let catch = ls.catch_event().map(|(_, on, off)| {
+    let total = f.release + f.duration;
+    let c = &s.params().catch;
+    let catch = (c.t_on_s < total && c.t_off_s > c.t_on_s).then(|| {
         (
-            (on / period).round() as u64,
-            ((off + f.release) / period).round() as u64,
+            (c.t_on_s / period).round() as u64,
+            ((c.t_off_s + f.release) / period).round() as u64,
         )
     });
     let mass = af.body.mass;
     let gravity = Vector3::new(0.0, 0.0, -mass * G);
     let tilt0 = UnitQuaternion::from_euler_angles(release.roll_rad, release.pitch_rad, 0.0);
-    let z0 = af.foot * (tilt0 * Vector3::z()).z.max(0.0);
+    // Standing on the floor: the lowest point (the lower damper's edge; with a cage its
+    // contact capsule's end sphere) just touches it.
+    let foot = match s.cage() {
+        Some(_) => {
+            let b = s.body_shape();
+            af.foot.max(b.below + b.radius)
+        }
+        None => af.foot,
+    };
+    let z0 = foot * (tilt0 * Vector3::z()).z.max(0.0);
     let start = pose(
         release.x_m,
         release.y_m,
@@ -451,6 +488,12 @@ fn fly<P: Plant>(
     let mut st = BodyState::at_rest(start);
     let mut held_at = start;
     let lag = s.damper().inflow_lag;
+    let cage: Option<Cage> = s.cage();
+    let body_shape = s.body_shape();
+    let mut stops = [PoleStops::default(); 2];
+    if let Some(c) = &cage {
+        stops = [PoleStops::empty(c.law, c.wing); 2];
+    }
     let mut thrust_f = 0.0;
     let (mut imp_l, mut imp_r) = (0.0, 0.0);
     let mut rec = Recording::default();
@@ -468,20 +511,29 @@ fn fly<P: Plant>(
         let (a0, b0) = (l.mech_state(), r.mech_state());
         // The body's yaw acceleration of the last period, about each (parallel) stroke axis.
         let frame_torque = af.rotor_coupling * yaw_accel;
+        if let Some(c) = &cage {
+            stops[0] = c.wing_stops(&af.wing_frame(0, &st.pose), a0.phi, &stops[0]);
+            stops[1] = c.wing_stops(&af.wing_frame(1, &st.pose), b0.phi, &stops[1]);
+        }
+        let link = |side, o: MechState| {
+            strings.map(|c| StringsLink {
+                strings: c,
+                side,
+                other_phi: o.phi + 0.5 * period * o.omega,
+                other_omega: o.omega,
+            })
+        };
         l.set_load(Load::InFlight {
-            strings,
-            side: Side::Left,
-            other_phi: b0.phi + 0.5 * period * b0.omega,
-            other_omega: b0.omega,
+            stops: stops[0],
+            strings: link(Side::Left, b0),
             frame_torque,
         });
         r.set_load(Load::InFlight {
-            strings,
-            side: Side::Right,
-            other_phi: a0.phi + 0.5 * period * a0.omega,
-            other_omega: a0.omega,
+            stops: stops[1],
+            strings: link(Side::Right, a0),
             frame_torque,
         });
+        let poles_before = [l.ledger().mech.poles, r.ledger().mech.poles];
         l.step(k);
         r.step(k);
         check_finite(l.mech_state(), k, period)?;
@@ -505,6 +557,20 @@ fn fly<P: Plant>(
             .map_or((Vector3::zeros(), Vector3::zeros()), |d| {
                 d.load(&v_body, &st.omega, d.induced_velocity(thrust_f))
             });
+        // The cage: the poles' reaction on each wing's robot side (period means; world
+        // frame). The body's own contact is summed over the body's substeps below.
+        let (mut pole_f, mut pole_t) = ([Vector3::zeros(); 2], Vector3::zeros());
+        let mut contact_f = Vector3::zeros();
+        let mut contact_t = Vector3::zeros();
+        if cage.is_some() {
+            let com = Point3::from(st.pose.translation.vector);
+            let after = [l.ledger().mech.poles, r.ledger().mech.poles];
+            for i in 0..2 {
+                let re = stops[i].reaction(&after[i].since(&poles_before[i]));
+                pole_f[i] = re.impulse() / period;
+                pole_t += re.moment_about(&com) / period;
+            }
+        }
         let caught = catch.is_some_and(|(on, off)| k >= on && k < off);
         let held = k < k_release || caught;
         if held {
@@ -517,13 +583,34 @@ fn fly<P: Plant>(
             st = BodyState::at_rest(if k < k_release { start } else { held_at });
             yaw_accel = 0.0;
         } else {
-            let force = rot * (f_l + f_r + f_d) + gravity;
-            let torque = t_l + t_r + t_d;
+            let force = rot * (f_l + f_r + f_d) + gravity + pole_f[0] + pole_f[1];
+            let torque = t_l + t_r + t_d + rot.inverse() * pole_t;
             let wz = st.omega.z;
-            let h = period / f64::from(f.body_substeps);
-            for _ in 0..f.body_substeps {
-                af.body.step(&mut st, &force, &torque, h);
-                floor(&af, &mut st);
+            // The body's own contact with the poles and the floor is stiff (a 40 N/mm
+            // penalty on a 5 g body with ≈ 3e-6 kg·m² at up to 120 mm: modes up to
+            // ≈ 1.2e4 rad/s): with a cage the body takes CONTACT_SUBSTEPS steps per period,
+            // the contact evaluated at each.
+            let n_sub = if cage.is_some() {
+                f.body_substeps.max(CONTACT_SUBSTEPS)
+            } else {
+                f.body_substeps
+            };
+            let h = period / f64::from(n_sub);
+            for _ in 0..n_sub {
+                let (cf, ct) = match &cage {
+                    Some(c) => {
+                        let w_world = st.pose.rotation * st.omega;
+                        c.body_contact(&st.pose, &st.velocity, &w_world, &body_shape)
+                    }
+                    None => (Vector3::zeros(), Vector3::zeros()),
+                };
+                contact_f += cf / f64::from(n_sub);
+                contact_t += ct / f64::from(n_sub);
+                let tq = torque + st.pose.rotation.inverse() * ct;
+                af.body.step(&mut st, &(force + cf), &tq, h);
+                if cage.is_none() {
+                    floor(&af, &mut st);
+                }
             }
             yaw_accel = (st.omega.z - wz) / period;
         }
@@ -562,13 +649,19 @@ fn fly<P: Plant>(
             if k + 1 == k_1s {
                 climb_1s = h;
             }
-            if top.is_none() && h >= f.top_height {
+            let at_top = match &cage {
+                Some(c) => p.z >= c.top(),
+                None => h >= f.top_height,
+            };
+            if top.is_none() && at_top {
                 top = Some(tf);
             }
             if failure.is_none() {
                 if tilt > f.tip_over {
                     failure = Some((FlightOutcome::TipOver, tf));
-                } else if rad > f.escape_radius {
+                } else if rad > f.escape_radius
+                    || cage.as_ref().is_some_and(|c| c.escaped(&Point3::from(p)))
+                {
                     failure = Some((FlightOutcome::Escape, tf));
                 } else if k + 1 >= k_sink && h < 0.0 && !caught {
                     failure = Some((FlightOutcome::Sinking, tf));
@@ -584,6 +677,8 @@ fn fly<P: Plant>(
             rec.pitch.push([lm.pitch(a1.omega), rm.pitch(b1.omega)]);
             rec.damper.push(f_d);
             rec.wing_torque.push(t_l + t_r);
+            rec.pole.push(pole_f);
+            rec.contact.push(contact_f);
         }
         if let Some(p) = opts.progress {
             if k % progress_every == 0 {
@@ -635,6 +730,8 @@ fn fly<P: Plant>(
         pitch_rad: rec.pitch,
         damper_force_n: rec.damper,
         wing_torque_nm: rec.wing_torque,
+        pole_force_n: rec.pole,
+        body_contact_n: rec.contact,
         release_s: f.release,
         left,
         right,
@@ -651,6 +748,8 @@ struct Recording {
     pitch: Vec<[f64; 2]>,
     damper: Vec<Vector3<f64>>,
     wing_torque: Vec<Vector3<f64>>,
+    pole: Vec<[Vector3<f64>; 2]>,
+    contact: Vec<Vector3<f64>>,
 }
 
 /// The open-air floor: an inelastic, sticking floor under the body's lowest point (the
