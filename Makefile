@@ -66,7 +66,7 @@ fuzz-smoke: fuzz-build
 # Fig. 7F-H: 100 paired flight trials per drive (docs/freeflight.md "Trials" has the
 # table); the JSON of each series in out/<scenario>_<drive>.json.
 TRIALS_N ?= 100
-TRIALS_SCENARIOS ?= scenarios/fig7_trials_open_air.toml
+TRIALS_SCENARIOS ?= scenarios/fig7_trials_cage.toml scenarios/fig7_trials_open_air.toml
 trials-long: setup-rust
 	$(CARGO) build --release -p dsa-sim --bin dsa-sim
 	@mkdir -p out

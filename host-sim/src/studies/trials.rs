@@ -20,7 +20,7 @@
 //! The trials run in parallel (rayon) and are returned in index order.
 //!
 //! The success rate comes with a Wilson score interval ([`wilson`]). Scenario file:
-//! `scenarios/fig7_trials_open_air.toml` (the cage scenario follows the cage, issue 11 B);
+//! `scenarios/fig7_trials_cage.toml` (the cage), `scenarios/fig7_trials_open_air.toml`;
 //! CLI `dsa-sim trials`; tests `tests/fig7_trials.rs`, `host-sim/tests/cli_trials.rs`;
 //! Python `dsa_wing.trials` and `dsa_wing.figures.fig7`; docs/freeflight.md "Trials".
 

@@ -184,7 +184,7 @@ def _join(parts: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def trials(
-    scenario: ScenarioLike = "fig7_trials_open_air",
+    scenario: ScenarioLike = "fig7_trials_cage",
     *,
     mode: str = "async",
     n: int = 12,
@@ -266,7 +266,7 @@ def trials(
 
 
 def trial_flight(
-    scenario: ScenarioLike = "fig7_trials_open_air",
+    scenario: ScenarioLike = "fig7_trials_cage",
     *,
     mode: str = "async",
     index: int = 0,

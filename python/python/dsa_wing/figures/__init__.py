@@ -33,7 +33,7 @@ notebook's inline backend shows it). No function calls ``matplotlib.use``,
 - :func:`fig6cd` — Fig. 6C,D: per-cycle frequency (C) and half amplitude (D) of the
   intact, quarter- and half-cut wing (``fig6_damage_intact``) as box plots, dSA against
   the synchronous drive that is not retuned.
-- :func:`fig7` — Fig. 7F–H: Monte Carlo flights (``fig7_trials_open_air``), success
+- :func:`fig7` — Fig. 7F–H: Monte Carlo flights in the cage (``fig7_trials_cage``), success
   rates of both drives with Wilson 95 % intervals beside the paper's 9/12 and 2/12, and a
   few trajectories (height over time, top view among the poles).
 - :func:`drive_gain` — issue 9 (docs/physics.md §13): the uncompensated drive's
@@ -893,7 +893,7 @@ def cage_poles_mm(scenario: ScenarioLike) -> tuple[np.ndarray, np.ndarray, float
 
 def fig7(
     *,
-    scenario: ScenarioLike = "fig7_trials_open_air",
+    scenario: ScenarioLike = "fig7_trials_cage",
     n: int = 100,
     seed: int = 1,
     results: tuple[Any, Any] | None = None,
