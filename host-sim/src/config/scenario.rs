@@ -42,8 +42,8 @@ use crate::config::params::{
     spec, AdcSi, AveragedModel, BodySi, BridgeSi, CageLayout, CageSi, CageWing, CalibrationForm,
     CalibrationSi, ControlSi, CouplingSi, DamperSi, DsaDiscretization, DsaSi, EstimatorMethod,
     EstimatorSi, FlightSi, MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params,
-    RlCompensationMode, SensorSi, Si, SimSi, Strings, SyncSi, TrackwaySi, TrialsSi, WingModel, WingPlanform,
-    WingSi, KEY, KEYS,
+    RlCompensationMode, SensorSi, Si, SimSi, Strings, SyncSi, TrackwaySi, TrialsSi, WingModel,
+    WingPlanform, WingSi, KEY, KEYS,
 };
 use crate::config::units::{MICRO, MILLI, NANO};
 use crate::error::SimError;

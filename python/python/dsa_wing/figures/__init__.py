@@ -909,9 +909,10 @@ def fig7(
     synchronous drive from the same ``n`` paired releases of ``seed``. Left
     (``axes["rates"]``): success rate of each drive with its Wilson 95 % interval, beside
     the paper's 9/12 and 2/12 (hollow markers, their Wilson intervals). Middle
-    (``axes["height"]``): rise of the centre of mass over time for the first
+    (``axes["height"]``): height of the centre of mass above the floor over time for the first
     ``trajectories`` trials of each drive (:func:`dsa_wing.trial_flight`; blue dSA, orange
-    synchronous; line style by trial), the top dashed. Right (``axes["top"]``): the same flights seen from
+    synchronous; line style by trial), the top dashed (the cage's open top, or in open air
+    ``flight.top_height_mm`` above the release). Right (``axes["top"]``): the same flights seen from
     above, among the cage's poles when the scenario has them (:func:`cage_poles_mm`).
 
     ``results`` = ``(dsa, sync)`` :class:`dsa_wing.TrialsResult` skips the trials (their
@@ -950,16 +951,20 @@ def fig7(
     a.set_xlim(-0.6, 1.6)
     a.set_ylim(-0.02, 1.02)
     a.set_ylabel("success rate (Wilson 95 %)")
-    a.set_title("success (top, 4 s airborne)", loc="left", fontsize=10)
+    a.set_title("success: top, 4 s", loc="left", fontsize=10)
     a.legend(fontsize=LEGEND_PT, loc="upper right")
-    top_mm = float(dsa.scenario["flight.top_height_mm"])
     px, py, pd = cage_poles_mm(dsa.scenario)
+    # "The top": the cage's open top above the floor, or in open air a rise of
+    # flight.top_height_mm above the release height (as the flight loop decides).
+    top_mm: float | None = float(dsa.scenario["cage.height_mm"]) if px.size else None
     styles = ("-", "--", ":", "-.")
     for r, (key, label, colour, _m) in zip((dsa, sync), _DRIVES):
         data[f"outcome_code_{key}"] = np.asarray(r.outcome_code)
         for i in range(min(trajectories, r.n)):
             tf = _trials.trial_flight(r.scenario, mode=r.mode, index=i)
-            h = 1e3 * (tf.z_m - tf.z_m[0])
+            h = 1e3 * tf.z_m
+            if top_mm is None:
+                top_mm = h[0] + float(dsa.scenario["flight.top_height_mm"])
             xs, ys = 1e3 * tf.x_m, 1e3 * tf.y_m
             ls = styles[i % len(styles)]
             axes[1].plot(tf.t_s, h, color=colour, ls=ls, lw=1.0, label=label if i == 0 else None)
@@ -968,10 +973,11 @@ def fig7(
             data[f"t_s_{key}_{i}"], data[f"height_mm_{key}_{i}"] = tf.t_s, h
             data[f"outcome_{key}_{i}"] = np.array(tf.outcome)
             data[f"x_mm_{key}_{i}"], data[f"y_mm_{key}_{i}"] = xs, ys
-    axes[1].axhline(top_mm, color="0.4", ls="--", lw=0.6)
+    if top_mm is not None:
+        axes[1].axhline(top_mm, color="0.4", ls="--", lw=0.6)
     axes[1].set_xlabel("time after release (s)")
-    axes[1].set_ylabel("rise (mm)")
-    axes[1].set_title("F  height", loc="left", fontsize=10)
+    axes[1].set_ylabel("CoM height (mm)")
+    axes[1].set_title("F  height above the floor", loc="left", fontsize=10)
     axes[1].legend(fontsize=LEGEND_PT, loc="upper right")
     if px.size:
         from matplotlib.patches import Circle
