@@ -1,6 +1,7 @@
 //! Paper Fig. 7A–D and Fig. 1F: the free-flying robot in open air (`dsa-sim fly`,
 //! `scenarios/fig7_open_air_{async,sync}.toml`, docs/freeflight.md).
 
+use dsa_sim::config::params::KEY;
 use dsa_sim::plant::body::{pose, BodyState};
 use dsa_sim::sim::RunOptions;
 use dsa_sim::studies::flight::{simulate_flight, Airframe, FlightOutcome, FlightRun, Release};
@@ -139,9 +140,9 @@ fn free_yaw_keeps_the_dsa_strokes_together() {
         &scenario(
             "async",
             &[
-                ("catch.t_on_s", "0.5"),
-                ("catch.t_off_s", "600"),
-                ("flight.catch_holds", "body"),
+                (KEY.catch.t_on_s, "0.5"),
+                (KEY.catch.t_off_s, "600"),
+                (KEY.flight.catch_holds, "body"),
             ],
         ),
         true,
@@ -166,9 +167,9 @@ fn free_yaw_keeps_the_dsa_strokes_together() {
 #[test]
 fn caught_robot_stops_and_flies_again_when_released() {
     let sets = [
-        ("catch.t_on_s", "1.0"),
-        ("catch.t_off_s", "2.0"),
-        ("flight.duration_s", "3.0"),
+        (KEY.catch.t_on_s, "1.0"),
+        (KEY.catch.t_off_s, "2.0"),
+        (KEY.flight.duration_s, "3.0"),
     ];
     let r = fly(&scenario("async", &sets), true);
     let stop = period_index(1.7)..period_index(2.0);
@@ -187,7 +188,7 @@ fn caught_robot_stops_and_flies_again_when_released() {
     assert!(lift > r.summary.weight_mn * 1e-3, "{lift} N");
 
     let mut body_only = sets.to_vec();
-    body_only.push(("flight.catch_holds", "body"));
+    body_only.push((KEY.flight.catch_holds, "body"));
     let b = fly(&scenario("async", &body_only), true);
     for run in [&b.left, &b.right] {
         let amp = amplitude_deg(&run.trace.phi, period_index(1.5), period_index(2.0));
@@ -206,8 +207,8 @@ fn dt_halving_and_determinism() {
             &scenario(
                 drive,
                 &[
-                    ("flight.body_substeps", "2"),
-                    ("sim.averaged_step_us", "250"),
+                    (KEY.flight.body_substeps, "2"),
+                    (KEY.sim.averaged_step_us, "250"),
                 ],
             ),
             false,
