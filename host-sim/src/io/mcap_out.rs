@@ -217,6 +217,12 @@ messages! {
         damper_fx_mn,
         /// Body y (mN).
         damper_fy_mn,
+        /// Magnitude of the cage poles' force through the left wing (mN; 0 in open air).
+        pole_left_mn,
+        /// Through the right wing (mN).
+        pole_right_mn,
+        /// Magnitude of the body's own contact force, poles and floor (mN; 0 in open air).
+        body_contact_mn,
     }
     /// `/trackway/body`, per period, trackway runs only.
     BodyMsg = "trackway_body" {
@@ -630,6 +636,9 @@ pub fn write_flight_mcap(run: &FlightRun, path: &Path) -> Result<(), SimError> {
                 lift_mn: (lift[0] + lift[1]) * 1e3,
                 damper_fx_mn: fd.x * 1e3,
                 damper_fy_mn: fd.y * 1e3,
+                pole_left_mn: run.pole_force_n[k][0].norm() * 1e3,
+                pole_right_mn: run.pole_force_n[k][1].norm() * 1e3,
+                body_contact_mn: run.body_contact_n[k].norm() * 1e3,
             };
             out.put(&mut w, bid, seq, *t, &msg)?;
             let q = p.rotation.quaternion();
