@@ -12,6 +12,8 @@
 //! - [`trackway`]: the robot on the vertical trackway, two wings lifting a body (Fig. 6B,E).
 //! - [`trials`]: Monte Carlo flights in the cage, paired between the drives, with Wilson
 //!   intervals (Fig. 7F–H).
+//! - [`fig7_sensitivity`]: one-at-a-time variations of the cage trials, both drives
+//!   paired: which parameter flips the Fig. 7 contrast (issue 11 item 4).
 //! - [`pole_strike`]: one wing striking a cage pole every stroke, rigid against compliant,
 //!   dSA against sync: the lift kept (issue 11, the number behind Fig. 7).
 //! - [`calibrate`](mod@calibrate): the back-EMF → speed calibration run and its monotone
@@ -24,6 +26,7 @@
 pub mod calibrate;
 pub mod collision;
 pub mod damage;
+pub mod fig7_sensitivity;
 pub mod flight;
 pub mod identify;
 pub mod inertia_beam;
