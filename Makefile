@@ -4,7 +4,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 THUMB := thumbv7em-none-eabihf
 
-.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long trials-long
+.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long trials-long freeflight-sensitivity
 
 setup-rust:
 	@command -v rustup >/dev/null || { echo "rustup is required (https://rustup.rs)"; exit 1; }
@@ -76,9 +76,16 @@ trials-long: setup-rust
 	    python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); f=r["failures"]; print("%s %s: %d/%d, Wilson 95 %% [%.3f, %.3f], tip_over %d, sinking %d, escape %d" % (r["scenario"], r["mode"], r["successes"], r["n"], r["wilson95"][0], r["wilson95"][1], f["tip_over"], f["sinking"], f["escape"]))' out/$${name}_$$m.json || exit 1; \
 	done; done
 
+# Fig. 7 sensitivity (issue 11 item 4): paired cage trials of both drives for one-at-a-time
+# variations about the default robot; out/freeflight-sensitivity.{md,json}
+# (docs/freeflight.md "Sensitivity (cage)" has the table). SENS_N trials per drive and row.
+SENS_N ?= 100
+freeflight-sensitivity: setup-rust
+	$(CARGO) run --release -p dsa-sim --example fig7_sensitivity -- --n $(SENS_N) --seed 1 --out out/freeflight-sensitivity
+
 # The long runs: >= 10^7 inputs per target, one after another (docs/reliability.md has the
 # figures measured on this machine). Not part of `make test`.
-long: fuzz-build trials-long
+long: fuzz-build trials-long freeflight-sensitivity
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p fuzz/corpus/$$t; \
 	    echo "long: $$t ($(FUZZ_LONG_RUNS) inputs)"; \
