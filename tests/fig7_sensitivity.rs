@@ -78,7 +78,10 @@ fn paired_rows_default_once_and_markdown_agrees_with_json() {
         let (a, s) = (&r.dsa.series, &r.sync.series);
         assert_eq!((a.n, s.n, a.mode, s.mode), (2, 2, "async", "sync"));
         for (x, y) in a.trials.iter().zip(&s.trials) {
-            assert_eq!((x.index, x.noise_seed, x.release), (y.index, y.noise_seed, y.release));
+            assert_eq!(
+                (x.index, x.noise_seed, x.release),
+                (y.index, y.noise_seed, y.release)
+            );
         }
         // Every trial is a success or one failure cause.
         for d in [a, s] {
@@ -139,7 +142,9 @@ fn bad_settings_are_refused_before_any_flight() {
         fig4: None,
         on_row: None,
     };
-    let e = run_sensitivity(&base, &[], &opts(0)).unwrap_err().to_string();
+    let e = run_sensitivity(&base, &[], &opts(0))
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("--n = 0"), "{e}");
     let open_friction = Variation {
         factor: Factor::Friction,

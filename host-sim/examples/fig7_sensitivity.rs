@@ -39,9 +39,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 check_trials("--n", n)?;
             }
             "--seed" => {
-                seed = v
-                    .parse()
-                    .map_err(|_| SimError::invalid("--seed", v, "must be a non-negative integer"))?;
+                seed = v.parse().map_err(|_| {
+                    SimError::invalid("--seed", v, "must be a non-negative integer")
+                })?;
             }
             "--scenario" => scenario = v.into(),
             "--fig4" => fig4 = v.into(),

@@ -165,8 +165,7 @@ impl Variation {
                         format!(
                             "must leave a positive {} (at most {:.2} here)",
                             KEY.body.chassis_g,
-                            LOAD_CELL_LIFT_N
-                                / (G * (mass - base.params().body.chassis_g * 1e-3))
+                            LOAD_CELL_LIFT_N / (G * (mass - base.params().body.chassis_g * 1e-3))
                         ),
                     ));
                 }
@@ -618,7 +617,10 @@ mod tests {
         .apply(&base)
         .unwrap_err()
         .to_string();
-        assert!(e.contains("thrust-to-weight") && e.contains(KEY.body.chassis_g), "{e}");
+        assert!(
+            e.contains("thrust-to-weight") && e.contains(KEY.body.chassis_g),
+            "{e}"
+        );
     }
 
     #[test]
