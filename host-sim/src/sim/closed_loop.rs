@@ -16,13 +16,13 @@
 //! The controller never sees the true velocity: only terminal voltages through the ADC
 //! model. The loop knows nothing of what is kept or summarised: that is the observers'.
 
-use dsa_core::controller::TickInput;
+use dsa_core::controller::{TickInput, TickOutput};
 use dsa_core::estimator::{SamplePlan, TerminalSample};
 use dsa_core::mapper::{BridgeCommand, Direction};
 
 use crate::plant::adc::{Adc, FreeRunningClock};
 use crate::plant::wing::{Load, MechState};
-use crate::plant::{DriveCommand, Plant, TerminalReading};
+use crate::plant::{DriveCommand, PeriodResult, Plant, TerminalReading};
 use crate::sim::controller::TickController;
 use crate::sim::events::{Change, Event};
 use crate::sim::observer::{Observer, PeriodView, Sample};
@@ -53,6 +53,17 @@ pub enum Sampling {
     Synchronized,
     /// At every instant of the free-running clock, each fed to `on_adc_sample`.
     FreeRunning,
+}
+
+/// A period [`WingLoop::begin_period`] ran up to its tick, for
+/// [`WingLoop::end_period`].
+#[derive(Clone, Copy, Debug)]
+#[must_use = "a begun period ends with WingLoop::end_period"]
+pub struct PendingPeriod {
+    k: u64,
+    t0: f64,
+    drive: DriveCommand,
+    result: PeriodResult,
 }
 
 /// One wing's closed loop around plant `P` and controller `C`, with the event schedule
@@ -148,8 +159,28 @@ impl<P: Plant, C: TickController, E: Event, O: Observer> WingLoop<P, C, E, O> {
     }
 
     /// Period `k`: events, drive, samples, tick, observers; fails only if the tick does.
+    /// The same as [`begin_period`](Self::begin_period), the controller's tick on
+    /// [`tick_input`](Self::tick_input), then [`end_period`](Self::end_period).
     #[inline]
     pub fn try_step(&mut self, k: u64) -> Result<(), C::Error> {
+        let pending = self.begin_period(k);
+        let out = self.ctl.tick(&TickInput {
+            sync_samples: &self.sync_buf,
+            supply_v: self.supply as f32,
+        })?;
+        self.end_period(pending, &out);
+        Ok(())
+    }
+
+    /// The first half of period `k`, up to the tick: the schedule's changes (a mode
+    /// change reaches the controller here), the observers' look at the period start, the
+    /// bridge driving the plant through the period with the command in force, and the ADC
+    /// readings (free-running ones fed to the controller). The tick's input is then
+    /// [`tick_input`](Self::tick_input); finish the period with
+    /// [`end_period`](Self::end_period) and the tick's output. A co-simulation that ticks
+    /// several wings' controllers in one exchange (a two-wing board) uses the halves.
+    #[inline]
+    pub fn begin_period(&mut self, k: u64) -> PendingPeriod {
         let period = self.period;
         let t0 = k as f64 * period;
         self.apply_events(k);
@@ -160,10 +191,35 @@ impl<P: Plant, C: TickController, E: Event, O: Observer> WingLoop<P, C, E, O> {
             .plant
             .run_period(drive, period, &self.offsets, &mut self.readings);
         self.read_samples();
-        let out = self.ctl.tick(&TickInput {
+        PendingPeriod {
+            k,
+            t0,
+            drive,
+            result,
+        }
+    }
+
+    /// The input of the tick that ends the period [`begin_period`](Self::begin_period)
+    /// ran: the synchronised samples and the supply.
+    #[inline]
+    pub fn tick_input(&self) -> TickInput<'_> {
+        TickInput {
             sync_samples: &self.sync_buf,
             supply_v: self.supply as f32,
-        })?;
+        }
+    }
+
+    /// The second half of the period `pending` is: the observers see it with the tick's
+    /// output `out`, whose command and plan drive the next period.
+    #[inline]
+    pub fn end_period(&mut self, pending: PendingPeriod, out: &TickOutput) {
+        let PendingPeriod {
+            k,
+            t0,
+            drive,
+            result,
+        } = pending;
+        let period = self.period;
         self.observers.after_period(&PeriodView {
             k,
             t0,
@@ -172,14 +228,19 @@ impl<P: Plant, C: TickController, E: Event, O: Observer> WingLoop<P, C, E, O> {
             drive,
             result,
             samples: &self.samples,
-            out: &out,
+            out,
             state: self.plant.mech_state(),
             load: &self.load,
             plant: &self.plant,
         });
         self.cmd = out.command;
         self.plan = out.next_plan;
-        Ok(())
+    }
+
+    /// The controller.
+    #[inline]
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.ctl
     }
 
     /// The schedule's changes before period `k`, applied in order.

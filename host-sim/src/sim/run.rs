@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use dsa_core::controller::{Controller, Mode};
+use dsa_core::controller::{Controller, Mode, TickInput, TickOutput};
 use dsa_core::estimator::EstimatorConfig;
 use serde::Serialize;
 
@@ -13,7 +13,7 @@ use crate::plant::adc::Adc;
 use crate::plant::wing::{Load, MechState};
 use crate::plant::Plant;
 use crate::sim::analysis::SteadyState;
-use crate::sim::closed_loop::{Sampling, WingLoop};
+use crate::sim::closed_loop::{PendingPeriod, Sampling, WingLoop};
 use crate::sim::controller::TickController;
 use crate::sim::events::{schedule, Schedule};
 use crate::sim::load::{ContactSummary, LoadSeries};
@@ -299,6 +299,30 @@ impl<P: Plant, C: TickController> ScenarioLoop<P, C> {
     #[inline]
     pub(crate) fn try_step(&mut self, k: u64) -> Result<(), C::Error> {
         self.wing.try_step(k)
+    }
+
+    /// Period `k` up to its tick ([`WingLoop::begin_period`]).
+    #[inline]
+    pub(crate) fn begin_period(&mut self, k: u64) -> PendingPeriod {
+        self.wing.begin_period(k)
+    }
+
+    /// The input of the tick ending the begun period.
+    #[inline]
+    pub(crate) fn tick_input(&self) -> TickInput<'_> {
+        self.wing.tick_input()
+    }
+
+    /// The rest of the begun period, with the tick's output.
+    #[inline]
+    pub(crate) fn end_period(&mut self, pending: PendingPeriod, out: &TickOutput) {
+        self.wing.end_period(pending, out);
+    }
+
+    /// The controller.
+    #[inline]
+    pub(crate) fn controller_mut(&mut self) -> &mut C {
+        self.wing.controller_mut()
     }
 
     /// The summary and the run.

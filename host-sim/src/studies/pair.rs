@@ -13,11 +13,18 @@
 //! wing's synchronous-drive phase is shifted by `coupling.phase_offset_deg`, and its ADC
 //! noise seed is the scenario's + 1.
 //!
+//! The controller side is a [`PairController`]: the host-sim default is two dsa-core
+//! `Controller`s ([`Wings`]), ticked one after the other; the firmware in QEMU
+//! (`tools/pil-host`, `dsa-pil pil-pair`) is one, ticking both wings of the board in one
+//! exchange, and [`simulate_pair_with_controller`] runs the same loop around it.
+//!
 //! Scenario `scenarios/fig5_coupled_wings.toml`; tests `tests/fig5_coupled_wings.rs` and
 //! `tests/mcap_pair_readback.rs`; figure `dsa_wing.figures.fig5ef`.
 
 use std::time::Instant;
 
+use dsa_core::controller::{Controller, Mode, TickInput, TickOutput};
+use dsa_core::estimator::TerminalSample;
 use serde::Serialize;
 
 use crate::config::params::KEY;
@@ -26,7 +33,7 @@ use crate::error::SimError;
 use crate::plant::coupling::{CrossedStrings, Side};
 use crate::plant::wing::Load;
 use crate::plant::Plant;
-use crate::sim::{Run, RunOptions, ScenarioLoop, Summary};
+use crate::sim::{Run, RunOptions, ScenarioLoop, Summary, TickController};
 
 /// What a two-wing run produced.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -140,33 +147,209 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
 }
 
-/// Runs a two-wing scenario.
+/// The controller side of a two-wing run: both wings' controllers, ticked together at
+/// the end of each period (a two-wing board answers both in one exchange).
+///
+/// Per period and wing the loop calls [`set_mode`](Self::set_mode) for the schedule's
+/// mode changes (and once per wing before the first period, the wing's `sim.mode`) and
+/// [`on_adc_sample`](Self::on_adc_sample) for every free-running sample, in the order
+/// the single-wing loop calls them ([`TickController`]), then [`tick`](Self::tick) once
+/// with both wings' synchronised samples and supply; the outputs drive each wing's next
+/// period.
+pub trait PairController {
+    /// Why a tick failed (a lost link, a reply out of step).
+    type Error: std::fmt::Display;
+
+    /// Switches one wing's controller mode.
+    fn set_mode(&mut self, side: Side, mode: Mode);
+
+    /// Feeds one free-running ADC sample to one wing (the paper's estimator).
+    fn on_adc_sample(&mut self, side: Side, sample: TerminalSample);
+
+    /// One wing's output in force before the next tick (before the first: its initial
+    /// state).
+    fn last_output(&self, side: Side) -> TickOutput;
+
+    /// One control period of both wings, at its end: `[left, right]` outputs.
+    fn tick(
+        &mut self,
+        left: &TickInput<'_>,
+        right: &TickInput<'_>,
+    ) -> Result<[TickOutput; 2], Self::Error>;
+}
+
+/// Two independent single-wing controllers, `[left, right]`: host-sim's pair (two
+/// dsa-core `Controller`s, [`simulate_pair`]), ticked left then right.
+#[derive(Clone, Debug)]
+pub struct Wings<C>(pub [C; 2]);
+
+fn index(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+impl<C: TickController> PairController for Wings<C> {
+    type Error = C::Error;
+
+    fn set_mode(&mut self, side: Side, mode: Mode) {
+        self.0[index(side)].set_mode(mode);
+    }
+
+    fn on_adc_sample(&mut self, side: Side, sample: TerminalSample) {
+        self.0[index(side)].on_adc_sample(sample);
+    }
+
+    fn last_output(&self, side: Side) -> TickOutput {
+        self.0[index(side)].last_output()
+    }
+
+    fn tick(
+        &mut self,
+        left: &TickInput<'_>,
+        right: &TickInput<'_>,
+    ) -> Result<[TickOutput; 2], C::Error> {
+        let [l, r] = &mut self.0;
+        Ok([l.tick(left)?, r.tick(right)?])
+    }
+}
+
+/// A call of a wing's loop for the pair controller.
+#[derive(Clone, Copy, Debug)]
+enum Relayed {
+    Mode(Mode),
+    Sample(TerminalSample),
+}
+
+/// A wing's controller inside its [`ScenarioLoop`] when a [`PairController`] decides:
+/// keeps the output in force and queues the loop's calls, in order, for the pair loop to
+/// hand on before the common tick.
+#[derive(Debug)]
+struct Relay {
+    last: TickOutput,
+    calls: Vec<Relayed>,
+}
+
+impl TickController for Relay {
+    type Error = &'static str;
+
+    fn set_mode(&mut self, mode: Mode) {
+        self.calls.push(Relayed::Mode(mode));
+    }
+
+    fn on_adc_sample(&mut self, sample: TerminalSample) {
+        self.calls.push(Relayed::Sample(sample));
+    }
+
+    fn last_output(&self) -> TickOutput {
+        self.last
+    }
+
+    /// A pair's wing never ticks alone: the pair loop ticks both through the pair
+    /// controller.
+    fn tick(&mut self, _: &TickInput<'_>) -> Result<TickOutput, &'static str> {
+        Err("a wing of a pair ticks through its pair controller")
+    }
+}
+
+/// Hands the calls `relay` queued to `ctl` for `side`, in order.
+fn relay<C: PairController>(relay: &mut Relay, side: Side, ctl: &mut C) {
+    for c in relay.calls.drain(..) {
+        match c {
+            Relayed::Mode(m) => ctl.set_mode(side, m),
+            Relayed::Sample(x) => ctl.on_adc_sample(side, x),
+        }
+    }
+}
+
+/// Runs a two-wing scenario around host-sim's own controllers: one dsa-core `Controller`
+/// per wing, each with its wing's configuration ([`wing_scenarios`]).
 pub fn simulate_pair(s: &Scenario, opts: &RunOptions<'_>) -> Result<PairRun, SimError> {
     let (ls, rs) = wing_scenarios(s)?;
+    let mut ctl = Wings([
+        Controller::new(ls.controller_config()?),
+        Controller::new(rs.controller_config()?),
+    ]);
+    run_with(s, &ls, &rs, &mut ctl, opts)
+}
+
+/// Runs a two-wing scenario's plants, strings, ADCs and events around `ctl` instead of
+/// host-sim's two `Controller`s: everything else is what [`simulate_pair`] does, step for
+/// step, so a pair controller that computes what two `Controller`s compute gives the same
+/// run bit for bit. `ctl` must hold each wing's configuration
+/// (`Scenario::controller_config` of [`wing_scenarios`]' left and right); the loop sets
+/// the modes. A failed tick ends the run with [`SimError::Controller`] naming the period.
+pub fn simulate_pair_with_controller<C: PairController>(
+    s: &Scenario,
+    ctl: &mut C,
+    opts: &RunOptions<'_>,
+) -> Result<PairRun, SimError> {
+    let (ls, rs) = wing_scenarios(s)?;
+    run_with(s, &ls, &rs, ctl, opts)
+}
+
+fn run_with<C: PairController>(
+    s: &Scenario,
+    ls: &Scenario,
+    rs: &Scenario,
+    ctl: &mut C,
+    opts: &RunOptions<'_>,
+) -> Result<PairRun, SimError> {
     match s.fidelity() {
-        Fidelity::Averaged => run_pair(s, &ls, &rs, ls.averaged_plant(), rs.averaged_plant(), opts),
+        Fidelity::Averaged => run_pair(
+            s,
+            ls,
+            rs,
+            ls.averaged_plant(),
+            rs.averaged_plant(),
+            ctl,
+            opts,
+        ),
         Fidelity::Switching => run_pair(
             s,
-            &ls,
-            &rs,
+            ls,
+            rs,
             ls.switching_plant(),
             rs.switching_plant(),
+            ctl,
             opts,
         ),
     }
 }
 
-fn run_pair<P: Plant>(
+/// One wing's loop around a [`Relay`] of `ctl`'s `side`, its mode set as the single-wing
+/// loop sets it (before the loop reads the first output).
+fn wing_loop<P: Plant, C: PairController>(
+    s: &Scenario,
+    plant: P,
+    side: Side,
+    ctl: &mut C,
+    record: bool,
+) -> Result<ScenarioLoop<P, Relay>, SimError> {
+    ctl.set_mode(side, s.mode());
+    let relay = Relay {
+        last: ctl.last_output(side),
+        calls: Vec::with_capacity(16),
+    };
+    let mut w = ScenarioLoop::with_controller(s, plant, relay, record)?;
+    // The loop's own `set_mode(sim.mode)`, already handed on above.
+    w.controller_mut().calls.clear();
+    Ok(w)
+}
+
+fn run_pair<P: Plant, C: PairController>(
     s: &Scenario,
     ls: &Scenario,
     rs: &Scenario,
     lp: P,
     rp: P,
+    ctl: &mut C,
     opts: &RunOptions<'_>,
 ) -> Result<PairRun, SimError> {
     let strings: Option<CrossedStrings> = s.strings();
-    let mut l = ScenarioLoop::new(ls, lp, opts.record)?;
-    let mut r = ScenarioLoop::new(rs, rp, opts.record)?;
+    let mut l = wing_loop(ls, lp, Side::Left, ctl, opts.record)?;
+    let mut r = wing_loop(rs, rp, Side::Right, ctl, opts.record)?;
     let n = l.n_periods;
     let period = s.period_s();
     let (mut t, mut p1, mut p2) = (Vec::new(), Vec::new(), Vec::new());
@@ -193,8 +376,21 @@ fn run_pair<P: Plant>(
                 other_omega: a.omega,
             });
         }
-        l.step(k);
-        r.step(k);
+        // Each wing's period up to its tick (the wings' periods are independent given
+        // the loads set above), then both ticks, then the rest of both periods.
+        let (pl, pr) = (l.begin_period(k), r.begin_period(k));
+        relay(l.controller_mut(), Side::Left, ctl);
+        relay(r.controller_mut(), Side::Right, ctl);
+        let [ol, or] =
+            ctl.tick(&l.tick_input(), &r.tick_input())
+                .map_err(|e| SimError::Controller {
+                    period: k,
+                    message: e.to_string(),
+                })?;
+        l.controller_mut().last = ol;
+        r.controller_mut().last = or;
+        l.end_period(pl, &ol);
+        r.end_period(pr, &or);
         let (a, b) = (l.mech_state().phi, r.mech_state().phi);
         t.push((k + 1) as f64 * period);
         p1.push(a);
