@@ -25,6 +25,25 @@
 //!                       | plan spacing f32 | dsa-core fault bit u32 (0 = none)
 //!                       | SysTick counts of the control-path call u32
 //! ```
+//!
+//! A **two-wing run** (the robot's pair: both wings of the board, each closed with its own
+//! host plant, the strings between them in the host) starts with the magic "DSAPIL02"
+//! instead, the same fields after it; the setup's commands address each wing by its
+//! `WingMask`. The board then sends one `Ready` per wing (left, then right) and per
+//! period:
+//!
+//! ```text
+//! host → board  command_bytes u32 (≤ MAX_TICK_COMMAND_BYTES), then that many bytes of
+//!               dsa-telemetry command frames (a mid-run mode switch: SetMode), applied
+//!               through control::commands before the period's ticks, as the STM32G431's
+//!               main loop applies its link's commands between interrupts
+//!               | StimulusRecord left | StimulusRecord right
+//! board → host  PairReply: Reply left | Reply right | command log accepted u32
+//!               | rejected u32 (totals since reset, setup included)
+//! ```
+//! Both wings tick in the order the STM32G431's ADC interrupts end their periods, left
+//! (TIM1) then right (TIM8), each timed alone.
+//!
 //! The command of the reply (code in the output record, duty magnitude here) is what the
 //! board's fault logic lets through — what the timer would apply in period k+1 — and the
 //! plan (count and first offset in the output record, spacing here) where the ADC would
@@ -47,6 +66,8 @@ pub const MODE_ARG: &[u8] = b"pil";
 
 /// Magic of the setup message.
 pub const SETUP_MAGIC: [u8; 8] = *b"DSAPIL01";
+/// Magic of the setup message of a two-wing run.
+pub const SETUP_PAIR_MAGIC: [u8; 8] = *b"DSAPIL02";
 /// Magic of the ready message.
 pub const READY_MAGIC: [u8; 8] = *b"DSAPILOK";
 /// Setup message length without its command bytes.
@@ -57,6 +78,12 @@ pub const MAX_SETUP_COMMAND_BYTES: usize = 512;
 pub const READY_LEN: usize = 8 + 4 * 13;
 /// Reply length.
 pub const REPLY_LEN: usize = OUTPUT_RECORD_LEN + 16;
+/// Most command bytes one period of a two-wing run may carry.
+pub const MAX_TICK_COMMAND_BYTES: usize = 64;
+/// Length of a two-wing period's command header (its command byte count).
+pub const TICK_HEADER_LEN: usize = 4;
+/// Two-wing reply length: both wings' replies and the command log's two counters.
+pub const PAIR_REPLY_LEN: usize = 2 * REPLY_LEN + 8;
 
 /// Start of a PIL run (host → board).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,13 +94,19 @@ pub struct Setup {
     pub n_periods: u32,
     /// Length of the command frames that follow.
     pub command_bytes: u32,
+    /// A two-wing run (magic [`SETUP_PAIR_MAGIC`]): both wings closed with the host.
+    pub pair: bool,
 }
 
 impl Setup {
     /// Encodes the fixed part.
     pub fn to_bytes(&self) -> [u8; SETUP_LEN] {
         let mut b = [0u8; SETUP_LEN];
-        b[..8].copy_from_slice(&SETUP_MAGIC);
+        b[..8].copy_from_slice(if self.pair {
+            &SETUP_PAIR_MAGIC
+        } else {
+            &SETUP_MAGIC
+        });
         put(&mut b, 8, self.pwm_hz);
         put(&mut b, 12, self.n_periods);
         put(&mut b, 16, self.command_bytes);
@@ -82,13 +115,18 @@ impl Setup {
 
     /// Decodes the fixed part; `None` on a wrong magic or too many command bytes.
     pub fn from_bytes(b: &[u8; SETUP_LEN]) -> Option<Self> {
-        if b[..8] != SETUP_MAGIC {
+        let pair = if b[..8] == SETUP_MAGIC {
+            false
+        } else if b[..8] == SETUP_PAIR_MAGIC {
+            true
+        } else {
             return None;
-        }
+        };
         let s = Self {
             pwm_hz: get(b, 8),
             n_periods: get(b, 12),
             command_bytes: get(b, 16),
+            pair,
         };
         (s.command_bytes as usize <= MAX_SETUP_COMMAND_BYTES).then_some(s)
     }
@@ -243,6 +281,55 @@ impl Reply {
     }
 }
 
+/// The command header of a two-wing period: `command_bytes` frames follow.
+pub fn tick_header(command_bytes: u32) -> [u8; TICK_HEADER_LEN] {
+    command_bytes.to_le_bytes()
+}
+
+/// The command byte count of a two-wing period's header; `None` above
+/// [`MAX_TICK_COMMAND_BYTES`].
+pub fn tick_command_bytes(b: &[u8; TICK_HEADER_LEN]) -> Option<usize> {
+    let n = u32::from_le_bytes(*b) as usize;
+    (n <= MAX_TICK_COMMAND_BYTES).then_some(n)
+}
+
+/// What the board returns after each period of a two-wing run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PairReply {
+    /// The left wing's reply, then the right wing's.
+    pub wings: [Reply; 2],
+    /// Commands the command path applied since reset (setup included).
+    pub accepted: u32,
+    /// Command frames it rejected since reset.
+    pub rejected: u32,
+}
+
+impl PairReply {
+    /// Encodes the reply.
+    pub fn to_bytes(&self) -> [u8; PAIR_REPLY_LEN] {
+        let mut b = [0u8; PAIR_REPLY_LEN];
+        b[..REPLY_LEN].copy_from_slice(&self.wings[0].to_bytes());
+        b[REPLY_LEN..2 * REPLY_LEN].copy_from_slice(&self.wings[1].to_bytes());
+        put(&mut b, 2 * REPLY_LEN, self.accepted);
+        put(&mut b, 2 * REPLY_LEN + 4, self.rejected);
+        b
+    }
+
+    /// Decodes a reply.
+    pub fn from_bytes(b: &[u8; PAIR_REPLY_LEN]) -> Self {
+        let wing = |i: usize| {
+            let mut r = [0u8; REPLY_LEN];
+            r.copy_from_slice(&b[i * REPLY_LEN..(i + 1) * REPLY_LEN]);
+            Reply::from_bytes(&r)
+        };
+        Self {
+            wings: [wing(0), wing(1)],
+            accepted: get(b, 2 * REPLY_LEN),
+            rejected: get(b, 2 * REPLY_LEN + 4),
+        }
+    }
+}
+
 /// Whether a tick output and a reply carry the same controller values (bit for bit).
 pub fn same_tick(t: &TickOutput, r: &Reply) -> bool {
     let (duty, tau_d, u, omega, valid) = r.tick_fields();
@@ -310,8 +397,16 @@ mod tests {
             pwm_hz: 2000,
             n_periods: 1000,
             command_bytes: 40,
+            pair: false,
         };
         assert_eq!(Setup::from_bytes(&s.to_bytes()), Some(s));
+        assert_eq!(&s.to_bytes()[..8], b"DSAPIL01");
+        let p = Setup { pair: true, ..s };
+        assert_eq!(Setup::from_bytes(&p.to_bytes()), Some(p));
+        assert_eq!(&p.to_bytes()[..8], b"DSAPIL02");
+        let mut bad = p.to_bytes();
+        bad[7] = b'3';
+        assert_eq!(Setup::from_bytes(&bad), None);
         let mut too_long = s;
         too_long.command_bytes = MAX_SETUP_COMMAND_BYTES as u32 + 1;
         assert_eq!(Setup::from_bytes(&too_long.to_bytes()), None);
@@ -338,5 +433,56 @@ mod tests {
             assert_eq!(back.command(), Some(o.command));
             assert!(same_tick(&o.tick, &back));
         }
+    }
+
+    #[test]
+    fn pair_messages_round_trip() {
+        assert_eq!(tick_command_bytes(&tick_header(0)), Some(0));
+        assert_eq!(
+            tick_command_bytes(&tick_header(MAX_TICK_COMMAND_BYTES as u32)),
+            Some(MAX_TICK_COMMAND_BYTES)
+        );
+        assert_eq!(
+            tick_command_bytes(&tick_header(MAX_TICK_COMMAND_BYTES as u32 + 1)),
+            None
+        );
+        // Two wings on different inputs (one driven, one at rest), so their replies
+        // differ and a swapped or shifted field would show.
+        let mut w = [
+            boot_wing(2000, Mode::Async).unwrap(),
+            boot_wing(2000, Mode::Async).unwrap(),
+        ];
+        let moving = [TerminalSample { v1: 7.7, v2: 7.3 }; 4];
+        let rest = [TerminalSample { v1: 7.5, v2: 7.5 }; 4];
+        let mut differed = false;
+        for k in 0..200 {
+            let o: [PeriodOutput; 2] = [
+                w[0].period(&PeriodInput {
+                    samples: &moving,
+                    supply_v: 15.0,
+                    diag_fault: false,
+                }),
+                w[1].period(&PeriodInput {
+                    samples: &rest,
+                    supply_v: 14.0,
+                    diag_fault: false,
+                }),
+            ];
+            let rep = PairReply {
+                wings: [Reply::of(k, &o[0], 100 + k), Reply::of(k, &o[1], 200 + k)],
+                accepted: 7,
+                rejected: k,
+            };
+            let back = PairReply::from_bytes(&rep.to_bytes());
+            assert_eq!(back, rep);
+            assert!(same_tick(&o[0].tick, &back.wings[0]));
+            assert!(same_tick(&o[1].tick, &back.wings[1]));
+            assert_eq!(back.wings[1].tick_counts, 200 + k);
+            differed |= back.wings[0].record.tau_d_bits != back.wings[1].record.tau_d_bits;
+        }
+        assert!(
+            differed,
+            "the two wings' inputs should give different tau_d"
+        );
     }
 }

@@ -18,6 +18,9 @@
 //!   with the next command and plan on `pil-up` (formats in `dsa_firmware::pil`). The
 //!   setup's telemetry command frames configure the wings through `control::commands`,
 //!   the path the STM32G431's command link uses.
+//!   A two-wing setup (`DSAPIL02`) closes both wings, each with its own host plant: one
+//!   exchange per period carries both wings' records, any command frames (a mode switch)
+//!   and both replies.
 //!
 //! Run with
 //! `-icount shift=0 -semihosting-config enable=on,target=native` (see `.cargo/config.toml`):
@@ -104,7 +107,8 @@ fn run_pil() -> Result<(), &'static str> {
         return Err("short PIL setup commands");
     }
     // Both wings boot as on the STM32G431; the setup's commands reach them through the
-    // command path (validated, all-or-nothing). The left wing is closed with the plant.
+    // command path (validated, all-or-nothing). The left wing is closed with the plant,
+    // or both wings with theirs in a two-wing run.
     let mut wings = [
         boot_wing(setup.pwm_hz, Mode::Async).map_err(|_| "bad pwm_hz")?,
         boot_wing(setup.pwm_hz, Mode::Async).map_err(|_| "bad pwm_hz")?,
@@ -118,6 +122,21 @@ fn run_pil() -> Result<(), &'static str> {
             }
             Err(e) => log.reject(e),
         }
+    }
+    if setup.pair {
+        let r = run_pil_pair(
+            &mut out,
+            &down,
+            &up,
+            &setup,
+            &mut wings,
+            &mut log,
+            &mut decoder,
+            counts_per_kinstr,
+        );
+        down.close();
+        up.close();
+        return r;
     }
     let [mut wing, _] = wings;
     let ready = Ready::of(&wing, log.accepted, log.rejected, counts_per_kinstr);
@@ -159,6 +178,98 @@ fn run_pil() -> Result<(), &'static str> {
         log.rejected,
         total_counts * 1000 / n / k,
         u64::from(max_counts) * 1000 / k
+    );
+    Ok(())
+}
+
+/// Processor-in-the-loop with both wings (`dsa_firmware::pil`, two-wing run): per period
+/// the host's command frames go through the command path, then each wing ticks on its
+/// own stimulus record (left, then right, each timed alone), and both replies go back.
+#[allow(clippy::too_many_arguments)]
+fn run_pil_pair(
+    out: &mut hio::HostStream,
+    down: &semihost::File,
+    up: &semihost::File,
+    setup: &Setup,
+    wings: &mut [dsa_firmware::control::wing::Wing; 2],
+    log: &mut CommandLog,
+    decoder: &mut Decoder<{ dsa_telemetry::MAX_PAYLOAD_LEN }>,
+    counts_per_kinstr: u32,
+) -> Result<(), &'static str> {
+    for w in wings.iter() {
+        let ready = Ready::of(w, log.accepted, log.rejected, counts_per_kinstr);
+        if !up.write_all(&ready.to_bytes()) {
+            return Err("write pil-up");
+        }
+    }
+    let mut hdr = [0u8; pil::TICK_HEADER_LEN];
+    let mut cmd = [0u8; pil::MAX_TICK_COMMAND_BYTES];
+    let mut rec = [[0u8; STIMULUS_RECORD_LEN]; 2];
+    let (mut total, mut max) = ([0u64; 2], [0u32; 2]);
+    let (mut both_total, mut both_max) = (0u64, 0u32);
+    for period in 0..setup.n_periods {
+        if !down.read_exact(&mut hdr) {
+            return Err("pil-down closed before the last period");
+        }
+        let n = pil::tick_command_bytes(&hdr).ok_or("too many command bytes in a period")?;
+        if !down.read_exact(&mut cmd[..n]) {
+            return Err("short period commands");
+        }
+        for r in decoder.feed(&cmd[..n]) {
+            match r {
+                Ok(frame) => {
+                    commands::apply(wings, log, &frame);
+                }
+                Err(e) => log.reject(e),
+            }
+        }
+        for r in rec.iter_mut() {
+            if !down.read_exact(r) {
+                return Err("pil-down closed before the last period");
+            }
+        }
+        let mut tick = |i: usize| -> Result<Reply, &'static str> {
+            let r = StimulusRecord::from_bytes(&rec[i]).ok_or("bad stimulus record")?;
+            let t0 = cortex_m::peripheral::SYST::get_current();
+            let o = wings[i].period(&PeriodInput {
+                samples: r.samples(),
+                supply_v: r.supply_v,
+                diag_fault: false,
+            });
+            let dt = counts_since(t0);
+            total[i] += u64::from(dt);
+            max[i] = max[i].max(dt);
+            Ok(Reply::of(period, &o, dt))
+        };
+        let replies = [tick(0)?, tick(1)?];
+        let both = replies[0].tick_counts + replies[1].tick_counts;
+        both_total += u64::from(both);
+        both_max = both_max.max(both);
+        let reply = pil::PairReply {
+            wings: replies,
+            accepted: log.accepted,
+            rejected: log.rejected,
+        };
+        if !up.write_all(&reply.to_bytes()) {
+            return Err("write pil-up");
+        }
+    }
+    let k = u64::from(counts_per_kinstr.max(1));
+    let n = u64::from(setup.n_periods.max(1));
+    let _ = writeln!(
+        out,
+        "qemu board (pil, two wings): {} periods closed with the host plants; commands \
+         {} accepted, {} rejected; instructions per control tick (control path): left \
+         mean {} max {}, right mean {} max {}, both wings mean {} max {}",
+        setup.n_periods,
+        log.accepted,
+        log.rejected,
+        total[0] * 1000 / n / k,
+        u64::from(max[0]) * 1000 / k,
+        total[1] * 1000 / n / k,
+        u64::from(max[1]) * 1000 / k,
+        both_total * 1000 / n / k,
+        u64::from(both_max) * 1000 / k
     );
     Ok(())
 }

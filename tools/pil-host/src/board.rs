@@ -8,6 +8,11 @@
 //! setup (PWM rate, period count, the scenario as telemetry command frames) and checks the
 //! board's `Ready`. Each tick then writes the period's stimulus record and reads the
 //! board's reply.
+//!
+//! [`QemuPairBoard`] is the same board closing both its wings, each with its own host
+//! plant (a `pair` scenario, the strings between the plants in the host): a
+//! [`PairController`] for `dsa_sim::studies::pair::simulate_pair_with_controller`, one
+//! exchange per period carrying both wings' records, any mode command, and both replies.
 
 use std::fs::{self, File};
 use std::io::{Read, Write};
@@ -17,12 +22,13 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use dsa_core::controller::{ControllerConfig, Fault, Mode, TickInput, TickOutput};
-use dsa_core::estimator::{SamplePlan, TerminalSample};
-use dsa_core::mapper::BridgeCommand;
+use dsa_core::estimator::TerminalSample;
 use dsa_firmware::control::boot_wing;
 use dsa_firmware::control::commands::{self, CommandLog, Outcome};
 use dsa_firmware::control::wing::{rl_params, telemetry_mode};
-use dsa_firmware::pil::{self, Ready, Reply, Setup};
+use dsa_firmware::pil::{self, PairReply, Ready, Reply, Setup};
+use dsa_sim::plant::coupling::Side;
+use dsa_sim::studies::pair::PairController;
 use dsa_sim::TickController;
 use dsa_telemetry::{
     encode_into, Command as TmCommand, CommandKind, Decoder, Frame, WingMask, MAX_FRAME_LEN,
@@ -52,43 +58,43 @@ pub struct QemuOptions {
 /// turned off before the duty limit changes and set after it, so that no intermediate
 /// configuration fails dsa-core's `L/R ≤ (1 − duty_max)·T/2` when the final one passes.
 pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, String> {
-    let pwm = want.pwm_hz();
-    if pwm.fract() != 0.0 || !(1.0..=1e6).contains(&pwm) {
-        return Err(format!(
-            "control.pwm_hz = {pwm}: the firmware needs a whole number"
-        ));
-    }
+    setup_commands_pair([want, want], [mode, mode])
+}
+
+/// One wing's setup commands in their fixed order (see [`setup_commands`]); `None` where
+/// a wing has no command (RL compensation off: nothing after the duty limit).
+fn wing_setup(want: &ControllerConfig, mode: Mode) -> [Option<CommandKind>; 6] {
     let rl = want.mapper().rl_compensation.map(|c| rl_params(&c));
-    let mut kinds = vec![
-        CommandKind::SetDsa {
+    [
+        Some(CommandKind::SetDsa {
             mu: want.dsa().mu(),
             r3_per_s: want.dsa().r3_per_s(),
             kappa: want.dsa().kappa(),
-        },
-        CommandKind::SetRlCompensation { params: None },
-        CommandKind::SetDutyLimit {
+        }),
+        Some(CommandKind::SetRlCompensation { params: None }),
+        Some(CommandKind::SetDutyLimit {
             duty_max: want.mapper().duty_max,
-        },
-    ];
-    if rl.is_some() {
-        kinds.push(CommandKind::SetRlCompensation { params: rl });
-    }
-    kinds.extend([
-        CommandKind::SetSync {
+        }),
+        rl.map(|p| CommandKind::SetRlCompensation { params: Some(p) }),
+        Some(CommandKind::SetSync {
             amplitude: want.sync().amplitude,
             frequency_hz: want.sync().frequency_hz,
             phase_rad: want.sync().phase_rad,
-        },
-        CommandKind::SetMode {
+        }),
+        Some(CommandKind::SetMode {
             mode: telemetry_mode(mode),
-        },
-    ]);
+        }),
+    ]
+}
+
+/// Encodes `(wings, kind)` commands as consecutive frames numbered from `first_seq`.
+fn encode_commands(cmds: &[(WingMask, CommandKind)], first_seq: u16) -> Result<Vec<u8>, String> {
     let mut bytes = Vec::new();
-    for (seq, kind) in kinds.iter().enumerate() {
+    for (i, (wings, kind)) in cmds.iter().enumerate() {
         let frame = Frame::new(
-            seq as u16,
+            first_seq.wrapping_add(i as u16),
             TmCommand {
-                wings: WingMask::BOTH,
+                wings: *wings,
                 kind: *kind,
             },
         );
@@ -96,6 +102,41 @@ pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, St
         let n = encode_into(&frame, &mut wire).map_err(|e| format!("encode {kind:?}: {e:?}"))?;
         bytes.extend_from_slice(&wire[..n]);
     }
+    Ok(bytes)
+}
+
+/// [`setup_commands`] for two wings configured apart (`[left, right]`, e.g. a pair's
+/// right wing with its synchronous-drive phase offset): a command both wings get alike is
+/// one frame to both (`WingMask::BOTH`), one they get differently a frame to each. Equal
+/// configurations give exactly [`setup_commands`]' frames.
+pub fn setup_commands_pair(
+    want: [&ControllerConfig; 2],
+    mode: [Mode; 2],
+) -> Result<Vec<u8>, String> {
+    for w in want {
+        let pwm = w.pwm_hz();
+        if pwm.fract() != 0.0 || !(1.0..=1e6).contains(&pwm) {
+            return Err(format!(
+                "control.pwm_hz = {pwm}: the firmware needs a whole number"
+            ));
+        }
+    }
+    let pwm = want[0].pwm_hz();
+    if want[1].pwm_hz().to_bits() != pwm.to_bits() {
+        return Err("both wings of the board run at one PWM rate".into());
+    }
+    let (l, r) = (wing_setup(want[0], mode[0]), wing_setup(want[1], mode[1]));
+    let mut cmds = Vec::new();
+    for (a, b) in l.into_iter().zip(r) {
+        match (a, b) {
+            (Some(a), Some(b)) if a == b => cmds.push((WingMask::BOTH, a)),
+            (a, b) => {
+                cmds.extend(a.map(|a| (WingMask::LEFT, a)));
+                cmds.extend(b.map(|b| (WingMask::RIGHT, b)));
+            }
+        }
+    }
+    let bytes = encode_commands(&cmds, 0)?;
     if bytes.len() > pil::MAX_SETUP_COMMAND_BYTES {
         return Err(format!(
             "{} setup bytes, the board takes at most {}",
@@ -119,45 +160,32 @@ pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, St
             ));
         }
     }
-    let got = wings[0].controller().config();
-    if got != want || wings[0].controller().mode() != mode {
-        return Err(format!(
-            "the scenario's controller differs from what the firmware can be set to over \
-             telemetry (μ, r3, κ, duty limit, RL compensation, sync drive, mode): keep the \
-             other controller keys at their defaults.\n  scenario: {want:?}\n  firmware: \
-             {got:?}"
-        ));
+    for (i, name) in ["left", "right"].into_iter().enumerate() {
+        let got = wings[i].controller().config();
+        if got != want[i] || wings[i].controller().mode() != mode[i] {
+            return Err(format!(
+                "the scenario's controller ({name} wing) differs from what the firmware can \
+                 be set to over telemetry (μ, r3, κ, duty limit, RL compensation, sync \
+                 drive, mode): keep the other controller keys at their defaults.\n  \
+                 scenario: {:?}\n  firmware: {got:?}",
+                want[i]
+            ));
+        }
     }
     Ok(bytes)
 }
 
-/// The QEMU board in PIL mode.
-pub struct QemuBoard {
+/// QEMU running the board image in PIL mode, and the two pipes to it.
+struct Link {
     child: Child,
-    /// The pipes; `None` once closed by [`QemuBoard::finish`].
+    /// The pipes (`pil-down` to write, `pil-up` to read); `None` once closed.
     pipes: Option<(File, File)>,
-    /// The board's ready message.
-    pub ready: Ready,
-    /// SysTick counts of every tick's control-path call.
-    pub tick_counts: Vec<u32>,
-    period: u32,
-    /// The mode the setup commands put the board in; it has no command channel after.
-    mode: Mode,
-    /// The output in force: the ready message's first command and plan, then each reply.
-    last: TickOutput,
-    /// A request the board cannot follow, reported by the next tick.
-    unsupported: Option<String>,
 }
 
-impl QemuBoard {
-    /// Starts QEMU and configures the board for `n_periods` of `cfg` in `mode`.
-    pub fn start(
-        opts: &QemuOptions,
-        cfg: &ControllerConfig,
-        mode: Mode,
-        n_periods: u32,
-    ) -> Result<Self, String> {
-        let cmd_bytes = setup_commands(cfg, mode)?;
+impl Link {
+    /// Makes the pipes in `opts.dir`, starts QEMU there and opens the pipes in the order
+    /// the board opens them.
+    fn start(opts: &QemuOptions) -> Result<Self, String> {
         fs::create_dir_all(&opts.dir).map_err(|e| format!("{}: {e}", opts.dir.display()))?;
         let down_path = opts.dir.join("pil-down");
         let up_path = opts.dir.join("pil-up");
@@ -208,7 +236,7 @@ impl QemuBoard {
             let _ = tx.send(r);
         });
         let started = Instant::now();
-        let (down, up) = loop {
+        let pipes = loop {
             match rx.recv_timeout(Duration::from_millis(50)) {
                 Ok(Ok(pair)) => break pair,
                 Ok(Err(e)) => {
@@ -229,48 +257,11 @@ impl QemuBoard {
                 }
             }
         };
-        // From here on, dropping `board` on an error stops QEMU.
-        let mut board = QemuBoard {
+        // From here on, dropping the link on an error stops QEMU.
+        Ok(Link {
             child,
-            pipes: Some((down, up)),
-            ready: Ready {
-                accepted: 0,
-                rejected: 0,
-                counts_per_kinstr: 0,
-                biquad: [0.0; 5],
-                command: BridgeCommand::Coast,
-                plan: SamplePlan::default(),
-            },
-            tick_counts: Vec::with_capacity(n_periods as usize),
-            period: 0,
-            mode,
-            last: TickOutput::default(),
-            unsupported: None,
-        };
-        let setup = Setup {
-            pwm_hz: cfg.pwm_hz() as u32,
-            n_periods,
-            command_bytes: cmd_bytes.len() as u32,
-        };
-        let mut msg = setup.to_bytes().to_vec();
-        msg.extend_from_slice(&cmd_bytes);
-        board.send(&msg)?;
-        let mut rb = [0u8; pil::READY_LEN];
-        board.recv(&mut rb)?;
-        board.ready = Ready::from_bytes(&rb).ok_or("bad ready message from the board")?;
-        let frames = cmd_bytes.iter().filter(|&&b| b == 0).count() as u32;
-        if board.ready.accepted != frames || board.ready.rejected != 0 {
-            return Err(format!(
-                "the board applied {} of {frames} setup commands ({} rejected)",
-                board.ready.accepted, board.ready.rejected
-            ));
-        }
-        board.last = TickOutput {
-            command: board.ready.command,
-            next_plan: board.ready.plan,
-            ..TickOutput::default()
-        };
-        Ok(board)
+            pipes: Some(pipes),
+        })
     }
 
     fn send(&mut self, b: &[u8]) -> Result<(), String> {
@@ -285,14 +276,49 @@ impl QemuBoard {
             .map_err(|e| format!("read pil-up: {e} (QEMU gone?)"))
     }
 
+    /// Sends the setup (`pair`: a two-wing run) with its command frames and reads the
+    /// board's `Ready` messages (one per wing of the run); all frames must be accepted.
+    fn setup(
+        &mut self,
+        pwm_hz: u32,
+        n_periods: u32,
+        cmd_bytes: &[u8],
+        pair: bool,
+    ) -> Result<Vec<Ready>, String> {
+        let setup = Setup {
+            pwm_hz,
+            n_periods,
+            command_bytes: cmd_bytes.len() as u32,
+            pair,
+        };
+        let mut msg = setup.to_bytes().to_vec();
+        msg.extend_from_slice(cmd_bytes);
+        self.send(&msg)?;
+        let frames = cmd_bytes.iter().filter(|&&b| b == 0).count() as u32;
+        let mut readies = Vec::new();
+        for _ in 0..(if pair { 2 } else { 1 }) {
+            let mut rb = [0u8; pil::READY_LEN];
+            self.recv(&mut rb)?;
+            let ready = Ready::from_bytes(&rb).ok_or("bad ready message from the board")?;
+            if ready.accepted != frames || ready.rejected != 0 {
+                return Err(format!(
+                    "the board applied {} of {frames} setup commands ({} rejected)",
+                    ready.accepted, ready.rejected
+                ));
+            }
+            readies.push(ready);
+        }
+        Ok(readies)
+    }
+
     /// Closes the pipes and waits for QEMU to exit after the last period; its exit status
-    /// must be success. Returns the SysTick counts of every tick.
-    pub fn finish(mut self) -> Result<Vec<u32>, String> {
+    /// must be success.
+    fn finish(&mut self) -> Result<(), String> {
         self.pipes = None;
         let started = Instant::now();
         loop {
             match self.child.try_wait() {
-                Ok(Some(st)) if st.success() => return Ok(std::mem::take(&mut self.tick_counts)),
+                Ok(Some(st)) if st.success() => return Ok(()),
                 Ok(Some(st)) => return Err(format!("QEMU exited with {st}")),
                 Ok(None) if started.elapsed() > Duration::from_secs(30) => {
                     return Err("QEMU did not exit after the last period".into());
@@ -304,7 +330,7 @@ impl QemuBoard {
     }
 }
 
-impl Drop for QemuBoard {
+impl Drop for Link {
     /// Stops QEMU if it is still running (a failed or abandoned run).
     fn drop(&mut self) {
         self.pipes = None;
@@ -312,6 +338,76 @@ impl Drop for QemuBoard {
             let _ = self.child.kill();
             let _ = self.child.wait();
         }
+    }
+}
+
+/// A reply's tick output (its command is the board's, after its fault logic).
+fn tick_output(rep: &Reply) -> Result<TickOutput, String> {
+    let (duty, tau_d, u, omega_est, omega_valid) = rep.tick_fields();
+    Ok(TickOutput {
+        command: rep.command().ok_or("unknown command code in reply")?,
+        duty,
+        tau_d,
+        u,
+        omega_est,
+        omega_valid,
+        next_plan: rep.plan().ok_or("bad plan in reply")?,
+        fault: core_fault(rep.core_fault)?,
+    })
+}
+
+/// The output in force before the first period: the ready message's command and plan.
+fn first_output(ready: &Ready) -> TickOutput {
+    TickOutput {
+        command: ready.command,
+        next_plan: ready.plan,
+        ..TickOutput::default()
+    }
+}
+
+/// The QEMU board in PIL mode.
+pub struct QemuBoard {
+    link: Link,
+    /// The board's ready message.
+    pub ready: Ready,
+    /// SysTick counts of every tick's control-path call.
+    pub tick_counts: Vec<u32>,
+    period: u32,
+    /// The mode the setup commands put the board in; it has no command channel after.
+    mode: Mode,
+    /// The output in force: the ready message's first command and plan, then each reply.
+    last: TickOutput,
+    /// A request the board cannot follow, reported by the next tick.
+    unsupported: Option<String>,
+}
+
+impl QemuBoard {
+    /// Starts QEMU and configures the board for `n_periods` of `cfg` in `mode`.
+    pub fn start(
+        opts: &QemuOptions,
+        cfg: &ControllerConfig,
+        mode: Mode,
+        n_periods: u32,
+    ) -> Result<Self, String> {
+        let cmd_bytes = setup_commands(cfg, mode)?;
+        let mut link = Link::start(opts)?;
+        let ready = link.setup(cfg.pwm_hz() as u32, n_periods, &cmd_bytes, false)?[0];
+        Ok(QemuBoard {
+            link,
+            ready,
+            tick_counts: Vec::with_capacity(n_periods as usize),
+            period: 0,
+            mode,
+            last: first_output(&ready),
+            unsupported: None,
+        })
+    }
+
+    /// Closes the pipes and waits for QEMU to exit after the last period; its exit status
+    /// must be success. Returns the SysTick counts of every tick.
+    pub fn finish(mut self) -> Result<Vec<u32>, String> {
+        self.link.finish()?;
+        Ok(std::mem::take(&mut self.tick_counts))
     }
 }
 
@@ -327,7 +423,7 @@ impl TickController for QemuBoard {
         if mode != self.mode {
             self.unsupported = Some(format!(
                 "mode {mode:?} requested, the board runs {:?}: PIL sends commands only at \
-                 setup",
+                 setup (the two-wing run, dsa-pil pil-pair, sends a mid-run switch)",
                 self.mode
             ));
         }
@@ -335,11 +431,7 @@ impl TickController for QemuBoard {
 
     /// The firmware samples synchronously; a free-running sample fails the next tick.
     fn on_adc_sample(&mut self, _sample: TerminalSample) {
-        self.unsupported = Some(
-            "free-running sample: the firmware samples synchronously (set \
-             estimator.method = \"synchronized\")"
-                .into(),
-        );
+        self.unsupported = Some(FREE_RUNNING.into());
     }
 
     fn last_output(&self) -> TickOutput {
@@ -351,9 +443,9 @@ impl TickController for QemuBoard {
             return Err(e);
         }
         let r = stimulus_record(input)?;
-        self.send(&r.to_bytes())?;
+        self.link.send(&r.to_bytes())?;
         let mut b = [0u8; pil::REPLY_LEN];
-        self.recv(&mut b)?;
+        self.link.recv(&mut b)?;
         let rep = Reply::from_bytes(&b);
         if rep.record.period != self.period {
             return Err(format!(
@@ -363,17 +455,174 @@ impl TickController for QemuBoard {
         }
         self.period += 1;
         self.tick_counts.push(rep.tick_counts);
-        let (duty, tau_d, u, omega_est, omega_valid) = rep.tick_fields();
-        self.last = TickOutput {
-            command: rep.command().ok_or("unknown command code in reply")?,
-            duty,
-            tau_d,
-            u,
-            omega_est,
-            omega_valid,
-            next_plan: rep.plan().ok_or("bad plan in reply")?,
-            fault: core_fault(rep.core_fault)?,
+        self.last = tick_output(&rep)?;
+        Ok(self.last)
+    }
+}
+
+const FREE_RUNNING: &str = "free-running sample: the firmware samples synchronously (set \
+     estimator.method = \"synchronized\")";
+
+/// Both wings of the QEMU board in a two-wing PIL run (`dsa_firmware::pil`, "DSAPIL02"):
+/// a [`PairController`], so `dsa_sim::studies::pair::simulate_pair_with_controller` runs
+/// a pair scenario's two plants, ADCs and strings around it exactly as `simulate_pair`
+/// runs them around two dsa-core `Controller`s.
+pub struct QemuPairBoard {
+    link: Link,
+    /// The board's ready messages, `[left, right]`.
+    pub ready: [Ready; 2],
+    /// SysTick counts of every tick's control-path call, `[left, right]` per period.
+    pub tick_counts: Vec<[u32; 2]>,
+    period: u32,
+    /// The mode each wing runs (setup, then the mode commands sent).
+    mode: [Mode; 2],
+    /// Mode changes to send with the next period, per wing.
+    pending: [Option<Mode>; 2],
+    /// Sequence number of the next command frame.
+    seq: u16,
+    /// Command frames sent so far (setup included): the board's accepted count.
+    frames: u32,
+    /// The outputs in force: the ready messages' first commands and plans, then replies.
+    last: [TickOutput; 2],
+    /// A request the board cannot follow, reported by the next tick.
+    unsupported: Option<String>,
+}
+
+impl QemuPairBoard {
+    /// Starts QEMU and configures the board's wings for `n_periods` of `cfg` in `mode`
+    /// (`[left, right]`).
+    pub fn start(
+        opts: &QemuOptions,
+        cfg: [&ControllerConfig; 2],
+        mode: [Mode; 2],
+        n_periods: u32,
+    ) -> Result<Self, String> {
+        let cmd_bytes = setup_commands_pair(cfg, mode)?;
+        let frames = cmd_bytes.iter().filter(|&&b| b == 0).count() as u32;
+        let mut link = Link::start(opts)?;
+        let r = link.setup(cfg[0].pwm_hz() as u32, n_periods, &cmd_bytes, true)?;
+        let ready = [r[0], r[1]];
+        Ok(QemuPairBoard {
+            link,
+            ready,
+            tick_counts: Vec::with_capacity(n_periods as usize),
+            period: 0,
+            mode,
+            pending: [None; 2],
+            seq: frames as u16,
+            frames,
+            last: ready.map(|r| first_output(&r)),
+            unsupported: None,
+        })
+    }
+
+    /// Closes the pipes and waits for QEMU to exit after the last period; its exit status
+    /// must be success. Returns the SysTick counts of every tick, `[left, right]`.
+    pub fn finish(mut self) -> Result<Vec<[u32; 2]>, String> {
+        self.link.finish()?;
+        Ok(std::mem::take(&mut self.tick_counts))
+    }
+
+    /// The command frames of the pending mode changes: one to both wings when both
+    /// switch to the same mode, else one per wing.
+    fn mode_commands(&mut self) -> Result<Vec<u8>, String> {
+        let cmds: Vec<(WingMask, CommandKind)> = match self.pending {
+            [None, None] => return Ok(Vec::new()),
+            [Some(a), Some(b)] if a == b => vec![(WingMask::BOTH, set_mode(a))],
+            [a, b] => a
+                .map(|m| (WingMask::LEFT, set_mode(m)))
+                .into_iter()
+                .chain(b.map(|m| (WingMask::RIGHT, set_mode(m))))
+                .collect(),
         };
+        self.pending = [None; 2];
+        let bytes = encode_commands(&cmds, self.seq)?;
+        self.seq = self.seq.wrapping_add(cmds.len() as u16);
+        self.frames += cmds.len() as u32;
+        if bytes.len() > pil::MAX_TICK_COMMAND_BYTES {
+            return Err(format!(
+                "{} command bytes in a period, the board takes at most {}",
+                bytes.len(),
+                pil::MAX_TICK_COMMAND_BYTES
+            ));
+        }
+        Ok(bytes)
+    }
+}
+
+fn set_mode(m: Mode) -> CommandKind {
+    CommandKind::SetMode {
+        mode: telemetry_mode(m),
+    }
+}
+
+fn side_index(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+/// One exchange per period for both wings: the pending mode commands and both wings'
+/// stimulus records down, the board's `PairReply` up.
+impl PairController for QemuPairBoard {
+    type Error = String;
+
+    /// A change of a wing's mode (`sim.switch_mode` at `sim.switch_time_s`) goes to the
+    /// board as a `SetMode` command with the next period's records, and the command path
+    /// applies it before that period's ticks, as dsa-core's `set_mode` before its tick.
+    fn set_mode(&mut self, side: Side, mode: Mode) {
+        let i = side_index(side);
+        if mode != self.mode[i] {
+            self.mode[i] = mode;
+            self.pending[i] = Some(mode);
+        }
+    }
+
+    /// The firmware samples synchronously; a free-running sample fails the next tick.
+    fn on_adc_sample(&mut self, _side: Side, _sample: TerminalSample) {
+        self.unsupported = Some(FREE_RUNNING.into());
+    }
+
+    fn last_output(&self, side: Side) -> TickOutput {
+        self.last[side_index(side)]
+    }
+
+    fn tick(
+        &mut self,
+        left: &TickInput<'_>,
+        right: &TickInput<'_>,
+    ) -> Result<[TickOutput; 2], String> {
+        if let Some(e) = self.unsupported.take() {
+            return Err(e);
+        }
+        let cmd = self.mode_commands()?;
+        let mut msg = pil::tick_header(cmd.len() as u32).to_vec();
+        msg.extend_from_slice(&cmd);
+        msg.extend_from_slice(&stimulus_record(left)?.to_bytes());
+        msg.extend_from_slice(&stimulus_record(right)?.to_bytes());
+        self.link.send(&msg)?;
+        let mut b = [0u8; pil::PAIR_REPLY_LEN];
+        self.link.recv(&mut b)?;
+        let rep = PairReply::from_bytes(&b);
+        for (w, name) in rep.wings.iter().zip(["left", "right"]) {
+            if w.record.period != self.period {
+                return Err(format!(
+                    "{name} wing's reply for period {} out of step",
+                    w.record.period
+                ));
+            }
+        }
+        if rep.accepted != self.frames || rep.rejected != 0 {
+            return Err(format!(
+                "the board applied {} of {} commands ({} rejected)",
+                rep.accepted, self.frames, rep.rejected
+            ));
+        }
+        self.period += 1;
+        self.tick_counts
+            .push([rep.wings[0].tick_counts, rep.wings[1].tick_counts]);
+        self.last = [tick_output(&rep.wings[0])?, tick_output(&rep.wings[1])?];
         Ok(self.last)
     }
 }

@@ -1,5 +1,6 @@
 //! Bit-for-bit comparison of two per-period traces.
 
+use dsa_sim::sim::trace::Column;
 use dsa_sim::Trace;
 
 /// Result of comparing every field of every period.
@@ -30,21 +31,32 @@ impl Comparison {
 
 /// Compares `candidate` with `reference` field by field, bit for bit.
 pub fn compare(reference: &Trace, candidate: &Trace) -> Comparison {
+    compare_columns(
+        reference.t.len(),
+        candidate.t.len(),
+        reference.columns(),
+        candidate.columns(),
+    )
+}
+
+/// Compares two series of the same declaration (`columns()` of a `Trace`, `SampleTrace`
+/// or `LoadTrace`) of `len_ref` and `len_cand` rows, column by column, bit for bit.
+pub fn compare_columns<'a>(
+    len_ref: usize,
+    len_cand: usize,
+    reference: impl Iterator<Item = Column<'a>>,
+    candidate: impl Iterator<Item = Column<'a>>,
+) -> Comparison {
     let mut c = Comparison {
-        periods: reference.t.len().min(candidate.t.len()),
+        periods: len_ref.min(len_cand),
         ..Comparison::default()
     };
-    if reference.t.len() != candidate.t.len() {
-        c.mismatches += reference.t.len().abs_diff(candidate.t.len());
-        c.first = Some((
-            "length",
-            c.periods,
-            reference.t.len() as f64,
-            candidate.t.len() as f64,
-        ));
+    if len_ref != len_cand {
+        c.mismatches += len_ref.abs_diff(len_cand);
+        c.first = Some(("length", c.periods, len_ref as f64, len_cand as f64));
     }
-    // Every column of the trace's declaration, each value as a number (a flag as 0 or 1).
-    for (ca, cb) in reference.columns().zip(candidate.columns()) {
+    // Every column of the declaration, each value as a number (a flag as 0 or 1).
+    for (ca, cb) in reference.zip(candidate) {
         let name = ca.spec.name;
         let mut max = 0.0f64;
         for k in 0..ca.values.len().min(cb.values.len()) {
@@ -72,24 +84,28 @@ mod tests {
 
     #[test]
     fn finds_the_first_difference() {
-        let mut a = Trace::default();
+        let row = |k: i32| TraceRow {
+            t: f64::from(k),
+            phi: 0.1 * f64::from(k),
+            phi_dot: 1.0,
+            tau_d: 0.0,
+            u: 0.0,
+            duty: 0.0,
+            current: 0.0,
+            current_end: 0.0,
+            v_terminal1: f64::NAN,
+            v_terminal2: f64::NAN,
+            omega_est: 0.0,
+            valid: true,
+            bridge_mode: 0,
+            fault: 0,
+        };
+        let (mut a, mut short) = (Trace::default(), Trace::default());
         for k in 0..5 {
-            a.push(TraceRow {
-                t: f64::from(k),
-                phi: 0.1 * f64::from(k),
-                phi_dot: 1.0,
-                tau_d: 0.0,
-                u: 0.0,
-                duty: 0.0,
-                current: 0.0,
-                current_end: 0.0,
-                v_terminal1: f64::NAN,
-                v_terminal2: f64::NAN,
-                omega_est: 0.0,
-                valid: true,
-                bridge_mode: 0,
-                fault: 0,
-            });
+            a.push(row(k));
+            if k < 4 {
+                short.push(row(k));
+            }
         }
         let mut b = a.clone();
         assert!(compare(&a, &b).identical());
@@ -101,5 +117,9 @@ mod tests {
         assert!(c.max_abs_overall() >= 1e-12);
         // One entry per declared column.
         assert_eq!(c.max_abs.len(), Trace::COLUMNS.len());
+        // A shorter candidate counts its missing rows and names the length first.
+        let c = compare(&a, &short);
+        assert_eq!(c.mismatches, 1);
+        assert_eq!(c.first.map(|f| f.0), Some("length"));
     }
 }

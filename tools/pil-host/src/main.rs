@@ -7,6 +7,8 @@
 //! dsa-pil pil --kernel QEMU_ELF --dir RUN_DIR [--qemu qemu-system-arm] [--csv FILE]
 //!             [SCENARIO] [--set key=value]... [--fidelity F] [--duration-s T] [--seed N]
 //!             [--rl-compensation on|off]
+//! dsa-pil pil-pair --kernel QEMU_ELF --dir RUN_DIR [--qemu qemu-system-arm]
+//!             [SCENARIO] [--set key=value]... [--fidelity F] [--duration-s T] [--seed N]
 //! ```
 //!
 //! The scenario options are `dsa-sim`'s own (`dsa_sim::cli::ScenarioArgs`), plus
@@ -32,6 +34,15 @@
 //! `dsa_sim::simulate` of the same scenario in every field of every period: duty, τ_D,
 //! μτ_D, ω̂ and its validity, fault, bridge mode, and the plant's trajectory (φ, φ',
 //! currents, terminal readings).
+//!
+//! `pil-pair` runs a two-wing scenario (`dsa-sim pair`, `scenarios/fig5_coupled_wings.toml`
+//! by default) with both wings on the board ([`board::QemuPairBoard`]): host-sim's two
+//! plants, ADCs and crossed strings (`dsa_sim::studies::pair`) around the firmware's two
+//! wings, one exchange per period carrying both wings' samples and replies (and the
+//! scenario's mode switch as a `SetMode` command). It requires the run to equal
+//! `dsa_sim::studies::pair::simulate_pair` of the same scenario bit for bit: both wings'
+//! per-period series (the 14 fields above) and ADC samples, the strings' stretch and
+//! torque, and the pair summary (phase difference, drift, asymmetry, ...).
 
 mod board;
 mod compare;
@@ -51,10 +62,13 @@ use dsa_firmware::stimulus::StimulusHeader;
 use dsa_sim::cli::ScenarioArgs;
 use dsa_sim::config::keys::Choice;
 use dsa_sim::sim::n_periods;
+use dsa_sim::studies::pair::{
+    simulate_pair, simulate_pair_with_controller, wing_scenarios, PairRun,
+};
 use dsa_sim::{simulate, simulate_with_controller, RunOptions, Scenario, TickController, Trace};
 
-use board::{QemuBoard, QemuOptions};
-use compare::{compare, Comparison};
+use board::{QemuBoard, QemuOptions, QemuPairBoard};
+use compare::{compare, compare_columns, Comparison};
 use recorder::Recorder;
 
 #[derive(Parser)]
@@ -107,6 +121,20 @@ enum Cmd {
         #[arg(long)]
         csv: Option<PathBuf>,
     },
+    /// Processor-in-the-loop of a two-wing scenario: both wings on the board in QEMU.
+    PilPair {
+        #[command(flatten)]
+        s: ScenarioArgs,
+        /// The QEMU board image (firmware `--bin qemu --features qemu`, release).
+        #[arg(long)]
+        kernel: PathBuf,
+        /// Working directory for the pipes and QEMU's log.
+        #[arg(long)]
+        dir: PathBuf,
+        /// The emulator.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -129,6 +157,17 @@ fn main() -> ExitCode {
             &QemuOptions { qemu, kernel, dir },
             csv.as_deref(),
         ),
+        Cmd::PilPair {
+            mut s,
+            kernel,
+            dir,
+            qemu,
+        } => {
+            if s.scenario.is_none() {
+                s.scenario = Some(PathBuf::from(DEFAULT_PAIR_SCENARIO));
+            }
+            pil_pair(&s, &QemuOptions { qemu, kernel, dir })
+        }
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -138,6 +177,13 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// The pair scenario `pil-pair` runs without one: paper Fig. 5D–F, in this checkout's
+/// `scenarios/`.
+const DEFAULT_PAIR_SCENARIO: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../scenarios/fig5_coupled_wings.toml"
+);
 
 fn scenario(a: &ScenarioArgs) -> Result<Scenario, String> {
     a.load().map_err(|e| e.to_string())
@@ -418,4 +464,189 @@ fn write_csv(p: &std::path::Path, t: &Trace, instr: &[u64]) -> Result<(), String
         );
     }
     std::fs::write(p, s).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+/// Mean and largest of the instruction counts `x`.
+fn mean_max(x: impl Iterator<Item = u64> + Clone) -> (u64, u64) {
+    let n = x.clone().count().max(1) as u64;
+    (x.clone().sum::<u64>() / n, x.max().unwrap_or(0))
+}
+
+/// The pair's comparisons, each named: both wings' per-period series and samples, the
+/// strings' series, and the summary (its `Debug` text, every number in shortest
+/// round-trip form, so equal text is equal bits).
+fn compare_pair(a: &PairRun, b: &PairRun) -> Vec<(String, Comparison)> {
+    let mut out = Vec::new();
+    for (name, ra, rb) in [("left", &a.left, &b.left), ("right", &a.right, &b.right)] {
+        out.push((
+            format!("{name} wing per-period series"),
+            compare(&ra.trace, &rb.trace),
+        ));
+        out.push((
+            format!("{name} wing ADC samples"),
+            compare_columns(
+                ra.samples.t.len(),
+                rb.samples.t.len(),
+                ra.samples.columns(),
+                rb.samples.columns(),
+            ),
+        ));
+    }
+    let bits = |v: &[[f64; 2]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (name, x, y) in [
+        ("string stretch", &a.stretch_m, &b.stretch_m),
+        ("string torque", &a.string_torque_n_m, &b.string_torque_n_m),
+    ] {
+        let (bx, by) = (bits(x), bits(y));
+        let differ =
+            bx.len().abs_diff(by.len()) + bx.iter().zip(&by).filter(|(p, q)| p != q).count();
+        out.push((
+            name.to_string(),
+            Comparison {
+                periods: x.len().min(y.len()),
+                mismatches: differ,
+                first: bx.iter().zip(&by).position(|(p, q)| p != q).map(|i| {
+                    (
+                        name_static(name),
+                        i / 2,
+                        f64::from_bits(bx[i]),
+                        f64::from_bits(by[i]),
+                    )
+                }),
+                max_abs: Vec::new(),
+            },
+        ));
+    }
+    let (sa, sb) = (format!("{:?}", a.summary), format!("{:?}", b.summary));
+    out.push((
+        "pair summary".to_string(),
+        Comparison {
+            periods: 1,
+            mismatches: usize::from(sa != sb),
+            first: (sa != sb).then_some(("summary", 0, 0.0, 0.0)),
+            max_abs: Vec::new(),
+        },
+    ));
+    out
+}
+
+fn name_static(name: &str) -> &'static str {
+    if name == "string stretch" {
+        "stretch_m"
+    } else {
+        "string_torque_n_m"
+    }
+}
+
+fn pil_pair(a: &ScenarioArgs, q: &QemuOptions) -> Result<(), String> {
+    let s = scenario(a)?;
+    let (ls, rs) = wing_scenarios(&s).map_err(|e| e.to_string())?;
+    let cfg = [
+        ls.controller_config().map_err(|e| e.to_string())?,
+        rs.controller_config().map_err(|e| e.to_string())?,
+    ];
+    for c in &cfg {
+        check_synchronized(c)?;
+    }
+    let n = n_periods(&ls);
+    let opts = RunOptions {
+        record: true,
+        progress: None,
+    };
+    let t = Instant::now();
+    let reference = simulate_pair(&s, &opts).map_err(|e| e.to_string())?;
+    let host_wall = t.elapsed().as_secs_f64();
+
+    let started = Instant::now();
+    let mut board = QemuPairBoard::start(q, [&cfg[0], &cfg[1]], [ls.mode(), rs.mode()], n as u32)?;
+    let setup_wall = started.elapsed().as_secs_f64();
+    for (i, name) in ["left", "right"].into_iter().enumerate() {
+        let c = *Controller::new(cfg[i]).coefficients();
+        let hb = [c.b0, c.b1, c.b2, c.a1, c.a2];
+        if hb.map(f32::to_bits) != board.ready[i].biquad.map(f32::to_bits) {
+            return Err(format!(
+                "the board's {name} dSA biquad {:?} differs from the host's {hb:?}",
+                board.ready[i].biquad
+            ));
+        }
+    }
+    let loop_start = Instant::now();
+    let run = simulate_pair_with_controller(&s, &mut board, &opts)
+        .map_err(|e| format!("PIL pair loop: {e}"))?;
+    let loop_wall = loop_start.elapsed().as_secs_f64();
+    let cpk = u64::from(board.ready[0].counts_per_kinstr.max(1));
+    let counts = board.finish()?;
+    let total_wall = started.elapsed().as_secs_f64();
+    let instr = |i: usize| counts.iter().map(move |c| u64::from(c[i]) * 1000 / cpk);
+    let (lm, lx) = mean_max(instr(0));
+    let (rm, rx) = mean_max(instr(1));
+    let (bm, bx) = mean_max(
+        counts
+            .iter()
+            .map(|c| (u64::from(c[0]) + u64::from(c[1])) * 1000 / cpk),
+    );
+
+    let p = s.params();
+    println!(
+        "dsa-pil pil-pair: scenario '{}' ({} mode{}, strings {}, inertia ratio {}, phase \
+         offset {} deg), {} plants, {} s at {} Hz: host-sim reference {host_wall:.3} s wall; \
+         PIL (QEMU mps2-an386, -icount shift=0) {total_wall:.3} s wall ({setup_wall:.3} s \
+         start-up, {:.1} us per period exchanged)",
+        p.sim.name,
+        p.sim.mode.word(),
+        match s.mode_switch() {
+            Some((ts, m)) => format!(", {m:?} from {ts} s"),
+            None => String::new(),
+        },
+        if s.strings().is_some() {
+            "crossed"
+        } else {
+            "none"
+        },
+        p.coupling.inertia_ratio,
+        p.coupling.phase_offset_deg,
+        s.fidelity().name(),
+        p.sim.duration_s,
+        p.control.pwm_hz,
+        loop_wall / n.max(1) as f64 * 1e6
+    );
+    println!(
+        "dsa-pil pil-pair: {n} periods per wing; phase difference {:.2} deg (before the \
+         switch {:.2}), asymmetry {:.4}, frequencies {:?} / {:?} Hz; firmware instructions \
+         per tick: left mean {lm} max {lx}, right mean {rm} max {rx}, both wings mean {bm} \
+         max {bx}",
+        run.summary.phase_difference_deg,
+        run.summary.phase_difference_before_switch_deg,
+        run.summary.asymmetry,
+        run.summary.left.frequency_hz,
+        run.summary.right.frequency_hz,
+    );
+    let (sa, sb) = (
+        format!("{:?}", reference.summary),
+        format!("{:?}", run.summary),
+    );
+    if let Some((x, y)) = sa.split(", ").zip(sb.split(", ")).find(|(x, y)| x != y) {
+        println!("dsa-pil pil-pair: pair summary: first difference: host-sim `{x}`, here `{y}`");
+    }
+    let mut failed = Vec::new();
+    for (what, c) in compare_pair(&reference, &run) {
+        match check_identical(&what, &c) {
+            Ok(()) => println!("dsa-pil pil-pair: {what}: {} rows bit-identical", c.periods),
+            Err(e) => {
+                println!("dsa-pil pil-pair: {e}");
+                failed.push(what);
+            }
+        }
+    }
+    if !failed.is_empty() {
+        return Err(format!(
+            "PIL pair vs host-sim's pair loop: {} differ",
+            failed.join(", ")
+        ));
+    }
+    println!(
+        "dsa-pil pil-pair: PASS: both wings' {n} periods bit-identical to host-sim's pair loop \
+         (per-period series, ADC samples, strings, summary)"
+    );
+    Ok(())
 }
