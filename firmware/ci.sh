@@ -14,7 +14,9 @@
 #      `cargo qemu` (the QEMU runner alias) boots the image on a generated stimulus;
 #   4. a short processor-in-the-loop case: host-sim's plant closed around the firmware in
 #      QEMU for 1000 periods, bit-identical to host-sim's own closed loop
-#      (`make pil` / firmware/pil.sh runs the long ones).
+#      (`make pil` / firmware/pil.sh runs the long ones);
+#   5. the two-wing PIL: paper Fig. 5D-F's pair scenario with both wings on the board, two
+#      host plants and the crossed strings, bit-identical to host-sim's pair loop.
 # Exits non-zero on any failure. Cache: firmware/target (or $CARGO_TARGET_DIR).
 set -euo pipefail
 # shellcheck source=common.sh
@@ -143,5 +145,14 @@ say "PIL: host-sim's switching plant around the firmware in QEMU, 1000 periods (
 fw_pil --fidelity switching --duration-s 0.5 --rl-compensation on
 say "PIL: the same with RL compensation off (sent to the board as a SetRlCompensation frame)"
 fw_pil --fidelity switching --duration-s 0.5 --rl-compensation off
-say "checks: host tests, STM32G431 build and size (and its defmt build), QEMU bit-exact replay and telemetry (recorded and synthetic), telemetry-to-mcap, PIL"
-echo "firmware: 4 passed, 0 failed"
+say "PIL, both wings: paper Fig. 5D-F (scenarios/fig5_coupled_wings.toml: crossed strings, sync drive 60 deg apart, dSA from 0.5 s), 3000 periods per wing, against host-sim's pair loop"
+mkdir -p "$TGT/pil-pair"
+fw_pil_pair | tee "$TGT/pil-pair/ci.log"
+read -r PL PR PB < <(sed -n 's/.*per tick: left mean \([0-9]*\) max [0-9]*, right mean \([0-9]*\) max [0-9]*, both wings mean \([0-9]*\).*/\1 \2 \3/p' "$TGT/pil-pair/ci.log")
+if [ -z "${PB:-}" ] || [ "$PL" -gt 1500 ] || [ "$PR" -gt 1500 ]; then
+    say "FAIL: two-wing instructions per control tick '${PL:-?}' / '${PR:-?}' missing or above the 1500 ceiling per wing"
+    exit 1
+fi
+say "instructions per control tick, two-wing PIL: left $PL, right $PR, both wings $PB per period (170 MHz, 500 us period: 85 000 cycles)"
+say "checks: host tests, STM32G431 build and size (and its defmt build), QEMU bit-exact replay and telemetry (recorded and synthetic), telemetry-to-mcap, PIL (one wing and both wings)"
+echo "firmware: 5 passed, 0 failed"

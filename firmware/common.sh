@@ -94,3 +94,10 @@ fw_pil() {
     mkdir -p "$TGT/pil"
     timeout 600 "$PIL" pil --kernel "$QEMU_ELF" --dir "$TGT/pil" "$@"
 }
+
+# One two-wing PIL run: dsa-pil pil-pair with the remaining arguments (default scenario
+# scenarios/fig5_coupled_wings.toml), in $TGT/pil-pair.
+fw_pil_pair() {
+    mkdir -p "$TGT/pil-pair"
+    timeout 600 "$PIL" pil-pair --kernel "$QEMU_ELF" --dir "$TGT/pil-pair" "$@"
+}

@@ -480,3 +480,145 @@ fn run_pair<P: Plant, C: PairController>(
         summary,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::params::SwitchMode;
+    use crate::sim::simulate_with_controller;
+
+    /// A scenario of 200 periods, sync drive switched to async at 0.05 s.
+    fn switching() -> Scenario {
+        let mut s = Scenario::defaults();
+        s.edit(|p| {
+            p.sim.duration_s = 0.1;
+            p.sim.analysis_window_s = 0.05;
+            p.sim.mode = Mode::Sync;
+            p.sim.switch_mode = SwitchMode::Async;
+            p.sim.switch_time_s = 0.05;
+        })
+        .unwrap();
+        s
+    }
+
+    /// Counts ticks and notes each `set_mode` with the number of ticks before it.
+    struct Log<C> {
+        inner: C,
+        ticks: [u64; 2],
+        modes: Vec<(Side, u64, Mode)>,
+        fail_at: Option<u64>,
+    }
+
+    impl<C: PairController> PairController for Log<C> {
+        type Error = String;
+        fn set_mode(&mut self, side: Side, mode: Mode) {
+            self.modes.push((side, self.ticks[index(side)], mode));
+            self.inner.set_mode(side, mode);
+        }
+        fn on_adc_sample(&mut self, side: Side, sample: TerminalSample) {
+            self.inner.on_adc_sample(side, sample);
+        }
+        fn last_output(&self, side: Side) -> TickOutput {
+            self.inner.last_output(side)
+        }
+        fn tick(
+            &mut self,
+            left: &TickInput<'_>,
+            right: &TickInput<'_>,
+        ) -> Result<[TickOutput; 2], String> {
+            if self.fail_at == Some(self.ticks[0]) {
+                return Err("link lost".into());
+            }
+            self.ticks[0] += 1;
+            self.ticks[1] += 1;
+            self.inner.tick(left, right).map_err(|e| e.to_string())
+        }
+    }
+
+    /// A single-wing controller noting each `set_mode` with the ticks before it.
+    struct SingleLog {
+        inner: Controller,
+        ticks: u64,
+        modes: Vec<(u64, Mode)>,
+    }
+
+    impl TickController for SingleLog {
+        type Error = std::convert::Infallible;
+        fn set_mode(&mut self, mode: Mode) {
+            self.modes.push((self.ticks, mode));
+            TickController::set_mode(&mut self.inner, mode);
+        }
+        fn on_adc_sample(&mut self, sample: TerminalSample) {
+            TickController::on_adc_sample(&mut self.inner, sample);
+        }
+        fn last_output(&self) -> TickOutput {
+            *self.inner.last_output()
+        }
+        fn tick(&mut self, input: &TickInput<'_>) -> Result<TickOutput, Self::Error> {
+            self.ticks += 1;
+            TickController::tick(&mut self.inner, input)
+        }
+    }
+
+    fn wings(s: &Scenario) -> Wings<Controller> {
+        let (ls, rs) = wing_scenarios(s).unwrap();
+        Wings([
+            Controller::new(ls.controller_config().unwrap()),
+            Controller::new(rs.controller_config().unwrap()),
+        ])
+    }
+
+    #[test]
+    fn modes_reach_the_pair_controller_where_the_single_loop_sets_them() {
+        // The reference is the single-wing loop of the left wing's scenario: the tick
+        // count before each set_mode there must be the pair's, for both wings.
+        let s = switching();
+        let (ls, _) = wing_scenarios(&s).unwrap();
+        let mut single = SingleLog {
+            inner: Controller::new(ls.controller_config().unwrap()),
+            ticks: 0,
+            modes: Vec::new(),
+        };
+        simulate_with_controller(&ls, &mut single, &RunOptions::default()).unwrap();
+        // Sync before the first tick, async after 0.05 s = 100 periods at 2 kHz.
+        assert_eq!(single.modes, vec![(0, Mode::Sync), (100, Mode::Async)]);
+
+        let mut log = Log {
+            inner: wings(&s),
+            ticks: [0; 2],
+            modes: Vec::new(),
+            fail_at: None,
+        };
+        let run = simulate_pair_with_controller(&s, &mut log, &RunOptions::default()).unwrap();
+        for side in [Side::Left, Side::Right] {
+            let got: Vec<(u64, Mode)> = log
+                .modes
+                .iter()
+                .filter(|m| m.0 == side)
+                .map(|m| (m.1, m.2))
+                .collect();
+            assert_eq!(got, single.modes, "{side:?}");
+        }
+        // And the run is host-sim's pair run, bit for bit.
+        let own = simulate_pair(&s, &RunOptions::default()).unwrap();
+        assert_eq!(run.left.trace, own.left.trace);
+        assert_eq!(run.right.trace, own.right.trace);
+    }
+
+    #[test]
+    fn a_failed_tick_ends_the_run_naming_its_period() {
+        let s = switching();
+        let mut log = Log {
+            inner: wings(&s),
+            ticks: [0; 2],
+            modes: Vec::new(),
+            fail_at: Some(37),
+        };
+        match simulate_pair_with_controller(&s, &mut log, &RunOptions::default()) {
+            Err(SimError::Controller { period, message }) => {
+                assert_eq!((period, message.as_str()), (37, "link lost"));
+            }
+            other => panic!("expected a controller error, got {:?}", other.map(|_| ())),
+        }
+    }
+}

@@ -526,16 +526,11 @@ impl QemuPairBoard {
     /// The command frames of the pending mode changes: one to both wings when both
     /// switch to the same mode, else one per wing.
     fn mode_commands(&mut self) -> Result<Vec<u8>, String> {
-        let cmds: Vec<(WingMask, CommandKind)> = match self.pending {
-            [None, None] => return Ok(Vec::new()),
-            [Some(a), Some(b)] if a == b => vec![(WingMask::BOTH, set_mode(a))],
-            [a, b] => a
-                .map(|m| (WingMask::LEFT, set_mode(m)))
-                .into_iter()
-                .chain(b.map(|m| (WingMask::RIGHT, set_mode(m))))
-                .collect(),
-        };
+        let cmds = mode_frames(self.pending);
         self.pending = [None; 2];
+        if cmds.is_empty() {
+            return Ok(Vec::new());
+        }
         let bytes = encode_commands(&cmds, self.seq)?;
         self.seq = self.seq.wrapping_add(cmds.len() as u16);
         self.frames += cmds.len() as u32;
@@ -547,6 +542,19 @@ impl QemuPairBoard {
             ));
         }
         Ok(bytes)
+    }
+}
+
+/// The mode commands of pending changes `[left, right]`: none, one to both wings when
+/// both switch to the same mode, else one per wing that switches.
+fn mode_frames(pending: [Option<Mode>; 2]) -> Vec<(WingMask, CommandKind)> {
+    match pending {
+        [Some(a), Some(b)] if a == b => vec![(WingMask::BOTH, set_mode(a))],
+        [a, b] => a
+            .map(|m| (WingMask::LEFT, set_mode(m)))
+            .into_iter()
+            .chain(b.map(|m| (WingMask::RIGHT, set_mode(m))))
+            .collect(),
     }
 }
 
@@ -646,4 +654,111 @@ fn core_fault(bits: u32) -> Result<Option<Fault>, String> {
 
 fn absolute(p: &Path) -> Result<PathBuf, String> {
     fs::canonicalize(p).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dsa_sim::studies::pair::wing_scenarios;
+    use dsa_sim::Scenario;
+
+    /// The frames of a setup, decoded: (mask bits, kind).
+    fn frames(bytes: &[u8]) -> Vec<(WingMask, CommandKind)> {
+        let mut dec: Decoder<{ dsa_telemetry::MAX_PAYLOAD_LEN }> = Decoder::new();
+        dec.feed(bytes)
+            .map(|r| match r.unwrap().message {
+                dsa_telemetry::Message::Command(c) => (c.wings, c.kind),
+                m => panic!("not a command: {m:?}"),
+            })
+            .collect()
+    }
+
+    fn fig5() -> Scenario {
+        let p = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/fig5_coupled_wings.toml"
+        );
+        Scenario::from_toml_file(std::path::Path::new(p)).unwrap()
+    }
+
+    #[test]
+    fn equal_wings_give_the_single_wing_setup() {
+        // The single-wing PIL's bytes are the pair setup of two equal wings: six frames
+        // to both wings (SetDsa, RL off, duty limit, RL on, sync, mode).
+        let s = Scenario::defaults();
+        let cfg = s.controller_config().unwrap();
+        let one = setup_commands(&cfg, Mode::Async).unwrap();
+        let two = setup_commands_pair([&cfg, &cfg], [Mode::Async; 2]).unwrap();
+        assert_eq!(one, two);
+        let f = frames(&one);
+        assert_eq!(f.len(), 6);
+        assert!(f.iter().all(|(m, _)| *m == WingMask::BOTH));
+    }
+
+    #[test]
+    fn a_pair_sets_each_wing_apart_where_they_differ() {
+        // Fig. 5's right wing drives 60° ahead (coupling.phase_offset_deg): its SetSync
+        // goes to it alone, the rest to both; the host run of the frames through the
+        // firmware's command path (inside setup_commands_pair) then gives each wing its
+        // scenario's configuration exactly.
+        let (ls, rs) = wing_scenarios(&fig5()).unwrap();
+        let (lc, rc) = (
+            ls.controller_config().unwrap(),
+            rs.controller_config().unwrap(),
+        );
+        assert_ne!(lc, rc);
+        let bytes = setup_commands_pair([&lc, &rc], [ls.mode(), rs.mode()]).unwrap();
+        let f = frames(&bytes);
+        assert_eq!(f.len(), 7);
+        let sync: Vec<_> = f
+            .iter()
+            .filter(|(_, k)| matches!(k, CommandKind::SetSync { .. }))
+            .collect();
+        assert_eq!(sync.len(), 2);
+        assert_eq!((sync[0].0, sync[1].0), (WingMask::LEFT, WingMask::RIGHT));
+        let phase = |k: &CommandKind| match *k {
+            CommandKind::SetSync { phase_rad, .. } => phase_rad,
+            _ => unreachable!(),
+        };
+        // 60° apart, as f32 radians.
+        let d = phase(&sync[1].1) - phase(&sync[0].1);
+        assert!((f64::from(d) - 60f64.to_radians()).abs() < 1e-6, "{d}");
+    }
+
+    #[test]
+    fn a_pair_refuses_what_no_command_reaches() {
+        // The estimator's sample count has no telemetry command: a right wing that
+        // differs there must be refused, naming the wing.
+        let s = Scenario::defaults();
+        let lc = s.controller_config().unwrap();
+        let mut t = s.clone();
+        t.edit(|p| p.estimator.samples = 2).unwrap();
+        let rc = t.controller_config().unwrap();
+        assert_ne!(lc, rc);
+        let e = setup_commands_pair([&lc, &rc], [Mode::Async; 2]).unwrap_err();
+        assert!(e.contains("right wing"), "{e}");
+    }
+
+    #[test]
+    fn mode_switches_become_the_fewest_frames() {
+        assert!(mode_frames([None, None]).is_empty());
+        assert_eq!(
+            mode_frames([Some(Mode::Async), Some(Mode::Async)]),
+            vec![(WingMask::BOTH, set_mode(Mode::Async))]
+        );
+        assert_eq!(
+            mode_frames([Some(Mode::Off), Some(Mode::Async)]),
+            vec![
+                (WingMask::LEFT, set_mode(Mode::Off)),
+                (WingMask::RIGHT, set_mode(Mode::Async))
+            ]
+        );
+        assert_eq!(
+            mode_frames([None, Some(Mode::Sync)]),
+            vec![(WingMask::RIGHT, set_mode(Mode::Sync))]
+        );
+        // A switch frame fits a period's command bytes.
+        let b = encode_commands(&mode_frames([Some(Mode::Off), Some(Mode::Async)]), 7).unwrap();
+        assert!(b.len() <= pil::MAX_TICK_COMMAND_BYTES, "{}", b.len());
+    }
 }
