@@ -19,6 +19,7 @@ use crate::config::params::{ObstacleMode, KEY};
 use crate::config::scenario::Scenario;
 use crate::error::SimError;
 use crate::sim::{summarize, Summary};
+use crate::studies::{StudyProgress, Tally};
 
 /// Below this half amplitude (°) the wing counts as stopped.
 pub const STOPPED_BELOW_DEG: f64 = 1.0;
@@ -113,6 +114,16 @@ impl CollisionSweep {
 
 /// Runs the φ* sweep of Fig. 4C–E in both drive modes (see the module docs).
 pub fn collision_sweep(base: &Scenario, angles_deg: &[f64]) -> Result<CollisionSweep, SimError> {
+    collision_sweep_with_progress(base, angles_deg, None)
+}
+
+/// [`collision_sweep`] reporting its `1 + 2·angles` runs (the unobstructed one, then
+/// both drives at each angle) to `progress`; the same result.
+pub fn collision_sweep_with_progress(
+    base: &Scenario,
+    angles_deg: &[f64],
+    progress: Option<StudyProgress<'_>>,
+) -> Result<CollisionSweep, SimError> {
     if angles_deg.is_empty() || angles_deg.len() > 200 {
         return Err(SimError::invalid(
             "--angles-deg",
@@ -135,7 +146,8 @@ pub fn collision_sweep(base: &Scenario, angles_deg: &[f64]) -> Result<CollisionS
         p.obstacle.mode = ObstacleMode::None;
         p.sim.mode = Mode::Async;
     })?;
-    let fs = summarize(&free)?;
+    let tally = Tally::new(progress, 1 + 2 * angles_deg.len());
+    let fs = tally.run(|| summarize(&free))?;
     let f0 = fs.frequency_hz.ok_or_else(|| {
         SimError::Request(
             "the unobstructed dSA wing does not oscillate: no synchronous frequency".into(),
@@ -160,7 +172,11 @@ pub fn collision_sweep(base: &Scenario, angles_deg: &[f64]) -> Result<CollisionS
     }
     let points = jobs
         .par_iter()
-        .map(|(a, mode, s)| summarize(s).map(|sm| CollisionPoint::from_summary(*a, mode, &sm)))
+        .map(|(a, mode, s)| {
+            tally
+                .run(|| summarize(s))
+                .map(|sm| CollisionPoint::from_summary(*a, mode, &sm))
+        })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(CollisionSweep {
         free_frequency_hz: f0,

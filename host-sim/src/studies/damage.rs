@@ -28,6 +28,7 @@ use crate::config::params::{ObstacleMode, SwitchMode};
 use crate::config::scenario::Scenario;
 use crate::error::SimError;
 use crate::sim::{summarize, Summary};
+use crate::studies::{StudyProgress, Tally};
 
 /// Bisection steps of the synchronous-amplitude calibration (0.7/2⁹ ≈ 0.0014 in duty).
 pub const CALIBRATION_STEPS: usize = 9;
@@ -158,6 +159,17 @@ fn sync_of(base: &Scenario, f0: f64, a: f64) -> Result<Scenario, SimError> {
 /// Runs the protocol of the module doc on `intact` (its own `wing.cut_fraction` is
 /// replaced by 0 for the calibration and by each of `cuts`).
 pub fn wing_damage(intact: &Scenario, cuts: &[f64]) -> Result<DamageStudy, SimError> {
+    wing_damage_with_progress(intact, cuts, None)
+}
+
+/// [`wing_damage`] reporting its runs to `progress`: the calibration's
+/// `3 + CALIBRATION_STEPS` (intact dSA, full-duty drive, the bisection, the calibrated
+/// drive) one after the other, then both drives at each cut in parallel; the same result.
+pub fn wing_damage_with_progress(
+    intact: &Scenario,
+    cuts: &[f64],
+    progress: Option<StudyProgress<'_>>,
+) -> Result<DamageStudy, SimError> {
     if cuts.is_empty() || cuts.len() > 100 {
         return Err(SimError::invalid(
             "--cuts",
@@ -173,14 +185,17 @@ pub fn wing_damage(intact: &Scenario, cuts: &[f64]) -> Result<DamageStudy, SimEr
     })?;
     let zero = with_cut(&base, 0.0)?;
     zero.check_consistency()?;
-    let s0 = summarize(&zero)?;
+    let tally = Tally::new(progress, 3 + CALIBRATION_STEPS + 2 * cuts.len());
+    let s0 = tally.run(|| summarize(&zero))?;
     let f0 = s0.frequency_hz.ok_or_else(|| {
         SimError::Request("the intact dSA wing does not oscillate: no synchronous frequency".into())
     })?;
     let a0 = s0.amplitude_deg;
     // The stroke grows monotonically with the duty amplitude: bisect on [0, 1].
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-    let top = summarize(&sync_of(&zero, f0, hi)?)?.amplitude_deg;
+    let top = tally
+        .run(|| summarize(&sync_of(&zero, f0, hi)?))?
+        .amplitude_deg;
     if top < a0 {
         return Err(SimError::Request(format!(
             "the synchronous drive at {f0:.2} Hz reaches only {top:.1}° at full duty amplitude, \
@@ -189,14 +204,20 @@ pub fn wing_damage(intact: &Scenario, cuts: &[f64]) -> Result<DamageStudy, SimEr
     }
     for _ in 0..CALIBRATION_STEPS {
         let mid = 0.5 * (lo + hi);
-        if summarize(&sync_of(&zero, f0, mid)?)?.amplitude_deg < a0 {
+        if tally
+            .run(|| summarize(&sync_of(&zero, f0, mid)?))?
+            .amplitude_deg
+            < a0
+        {
             lo = mid;
         } else {
             hi = mid;
         }
     }
     let a_sync = 0.5 * (lo + hi);
-    let sync_intact = summarize(&sync_of(&zero, f0, a_sync)?)?.amplitude_deg;
+    let sync_intact = tally
+        .run(|| summarize(&sync_of(&zero, f0, a_sync)?))?
+        .amplitude_deg;
 
     let mut jobs = Vec::with_capacity(2 * cuts.len());
     for &c in cuts {
@@ -207,7 +228,7 @@ pub fn wing_damage(intact: &Scenario, cuts: &[f64]) -> Result<DamageStudy, SimEr
     }
     let sums = jobs
         .par_iter()
-        .map(summarize)
+        .map(|s| tally.run(|| summarize(s)))
         .collect::<Result<Vec<_>, _>>()?;
     let stop = base.params().wing.stop_deg;
     let points = cuts

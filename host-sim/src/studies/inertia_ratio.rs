@@ -25,6 +25,7 @@ use crate::config::units::G_MM2;
 use crate::error::SimError;
 use crate::sim::RunOptions;
 use crate::studies::pair::{simulate_pair, wing_scenarios, PairSummary};
+use crate::studies::{StudyProgress, Tally};
 
 /// Smallest and largest number of ratios [`inertia_ratio_sweep`] accepts.
 pub const RATIOS: (usize, usize) = (1, 200);
@@ -147,6 +148,16 @@ pub fn inertia_ratio_sweep(
     base: &Scenario,
     ratios: &[f64],
 ) -> Result<Vec<InertiaRatioPoint>, SimError> {
+    inertia_ratio_sweep_with_progress(base, ratios, None)
+}
+
+/// [`inertia_ratio_sweep`] reporting its `2·ratios` pair runs (coupled and uncoupled at
+/// each ratio) to `progress`; the same result.
+pub fn inertia_ratio_sweep_with_progress(
+    base: &Scenario,
+    ratios: &[f64],
+    progress: Option<StudyProgress<'_>>,
+) -> Result<Vec<InertiaRatioPoint>, SimError> {
     if !(RATIOS.0..=RATIOS.1).contains(&ratios.len()) {
         return Err(SimError::invalid(
             "--ratios",
@@ -178,9 +189,10 @@ pub fn inertia_ratio_sweep(
         record: false,
         progress: None,
     };
+    let tally = Tally::new(progress, jobs.len());
     let sums = jobs
         .par_iter()
-        .map(|s| simulate_pair(s, &opts).map(|r| r.summary))
+        .map(|s| tally.run(|| simulate_pair(s, &opts)).map(|r| r.summary))
         .collect::<Result<Vec<_>, _>>()?;
     let mut out = Vec::with_capacity(ratios.len());
     for (i, &r) in ratios.iter().enumerate() {

@@ -17,6 +17,10 @@
 //! - [`tune`]: μ and r3 for a target frequency and amplitude (linear analysis bounds the
 //!   region, the simulator refines).
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use crate::error::SimError;
+
 pub mod calibrate;
 pub mod collision;
 pub mod damage;
@@ -28,3 +32,108 @@ pub mod stability;
 pub mod sweep;
 pub mod trackway;
 pub mod tune;
+
+/// A study's progress hook: `hook(done, total)` after each of the study's `total` runs
+/// finishes (`done` counts them, 1 to `total`; the runs may finish on any thread of the
+/// pool, each count is reported once and the last call has `done == total` when the
+/// study completes). Returning `false` stops the study: no further run starts, and it
+/// ends with the [`SimError::Request`] of [`STOPPED`] (a run already going finishes).
+/// [`collision::collision_sweep_with_progress`], [`damage::wing_damage_with_progress`],
+/// [`inertia_ratio::inertia_ratio_sweep_with_progress`] take one.
+pub type StudyProgress<'a> = &'a (dyn Fn(usize, usize) -> bool + Sync);
+
+/// The message of a study stopped by its [`StudyProgress`] hook.
+pub const STOPPED: &str = "stopped by the progress hook";
+
+/// Counts a study's finished runs for its [`StudyProgress`] hook.
+pub(crate) struct Tally<'a> {
+    hook: Option<StudyProgress<'a>>,
+    total: usize,
+    done: AtomicUsize,
+    stopped: AtomicBool,
+}
+
+impl<'a> Tally<'a> {
+    /// A tally of `total` runs reporting to `hook`.
+    pub(crate) fn new(hook: Option<StudyProgress<'a>>, total: usize) -> Self {
+        Tally {
+            hook,
+            total,
+            done: AtomicUsize::new(0),
+            stopped: AtomicBool::new(false),
+        }
+    }
+
+    /// One of the study's runs: `f`, unless the hook asked to stop; counted and reported
+    /// when it succeeds.
+    pub(crate) fn run<T>(&self, f: impl FnOnce() -> Result<T, SimError>) -> Result<T, SimError> {
+        if self.stopped.load(Ordering::SeqCst) {
+            return Err(SimError::Request(STOPPED.into()));
+        }
+        let out = f()?;
+        let done = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        if let Some(hook) = self.hook {
+            if !hook(done, self.total) {
+                self.stopped.store(true, Ordering::SeqCst);
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+    use std::sync::Mutex;
+
+    use super::*;
+    use crate::config::scenario::Scenario;
+
+    #[test]
+    fn a_tally_reports_each_run_once_and_stops_when_asked() {
+        let seen = Mutex::new(Vec::new());
+        let hook = |d: usize, t: usize| {
+            seen.lock().unwrap().push((d, t));
+            d < 2
+        };
+        let t = Tally::new(Some(&hook), 4);
+        assert_eq!(t.run(|| Ok(10)).unwrap(), 10);
+        // A failed run is not counted.
+        assert!(t
+            .run(|| Err::<(), _>(SimError::Request("bad".into())))
+            .is_err());
+        t.run(|| Ok(())).unwrap();
+        // The hook returned false at 2: no further run starts.
+        let e = t.run(|| Ok(())).unwrap_err();
+        assert_eq!(e.to_string(), STOPPED);
+        assert_eq!(*seen.lock().unwrap(), vec![(1, 4), (2, 4)]);
+    }
+
+    #[test]
+    fn the_collision_sweep_reports_every_run_and_its_result_is_unchanged() {
+        let base = Scenario::from_toml_file(Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenarios/fig4_collision_neutral.toml"
+        )))
+        .unwrap();
+        let angles = [20.0, 40.0];
+        let seen = Mutex::new(Vec::new());
+        let hook = |d: usize, t: usize| {
+            seen.lock().unwrap().push((d, t));
+            true
+        };
+        let with = collision::collision_sweep_with_progress(&base, &angles, Some(&hook)).unwrap();
+        let plain = collision::collision_sweep(&base, &angles).unwrap();
+        assert_eq!(with.to_csv(), plain.to_csv());
+        // 1 unobstructed run + 2 drives × 2 angles, each count once (in any order of
+        // arrival: the pool runs them in parallel), the last being the total.
+        let mut got = seen.into_inner().unwrap();
+        got.sort_unstable();
+        assert_eq!(got, (1..=5).map(|d| (d, 5)).collect::<Vec<_>>());
+
+        // A hook that stops after the unobstructed run: the sweep ends with STOPPED.
+        let stop = |_: usize, _: usize| false;
+        let e = collision::collision_sweep_with_progress(&base, &angles, Some(&stop)).unwrap_err();
+        assert_eq!(e.to_string(), STOPPED);
+    }
+}
