@@ -7,15 +7,29 @@
 //! form of the library's result) and `csv`: the very text the CLI writes for the same
 //! inputs. The GIL is released while computing, on a pool of its own (see
 //! [`crate::study::pool`]).
+//!
+//! `progress(done, total)`, if given, is called with the study's runs done and in all
+//! (`dsa_sim::studies::StudyProgress`): from the calling thread, holding the GIL, with
+//! increasing `done` ending at `total` (runs finishing together are reported as one call
+//! with the larger count). The study runs on a thread of its own meanwhile; if the
+//! callback raises, no further run starts, the runs going finish, and the exception is
+//! raised from the study function, which returns nothing.
 
-use dsa_sim::studies::collision::{collision_sweep as sim_collisions, CollisionPoint};
-use dsa_sim::studies::damage::{wing_damage, DamagePoint, DrivePoint};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+
+use dsa_sim::studies::collision::{
+    collision_sweep_with_progress as sim_collisions, CollisionPoint,
+};
+use dsa_sim::studies::damage::{wing_damage_with_progress as wing_damage, DamagePoint, DrivePoint};
 use dsa_sim::studies::inertia_ratio::{
-    inertia_ratio_sweep as sim_ratios, to_csv, InertiaRatioPoint,
+    inertia_ratio_sweep_with_progress as sim_ratios, to_csv, InertiaRatioPoint,
 };
 use dsa_sim::studies::inertia_ratio::{PairPoint, WingPoint};
+use dsa_sim::studies::StudyProgress;
 use dsa_sim::SimError;
 use numpy::PyArray1;
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -38,6 +52,65 @@ fn rename_arg(e: SimError, cli: &str, py_name: &str) -> SimError {
             allowed,
         },
         other => other,
+    }
+}
+
+/// Runs `study` on `pool` with the GIL released, handing it a progress hook when the
+/// Python `progress(done, total)` is given (see the module doc). The outer error is the
+/// callback's exception (or a non-callable `progress`), the inner one the study's.
+fn run_study<T: Send>(
+    py: Python<'_>,
+    pool: &rayon::ThreadPool,
+    progress: Option<&Bound<'_, PyAny>>,
+    study: impl FnOnce(Option<StudyProgress<'_>>) -> Result<T, SimError> + Send,
+) -> PyResult<Result<T, SimError>> {
+    let Some(cb) = progress.filter(|p| !p.is_none()) else {
+        return Ok(py.detach(|| pool.install(|| study(None))));
+    };
+    if !cb.is_callable() {
+        return Err(PyTypeError::new_err(
+            "progress: must be a callable progress(done, total)",
+        ));
+    }
+    let cb = cb.clone().unbind();
+    let (tx, rx) = mpsc::channel::<(usize, usize)>();
+    let (result, raised) = py.detach(move || {
+        let stop = AtomicBool::new(false);
+        std::thread::scope(|scope| {
+            let stop = &stop;
+            let worker = scope.spawn(move || {
+                let hook = |done: usize, total: usize| {
+                    let _ = tx.send((done, total));
+                    !stop.load(Ordering::SeqCst)
+                };
+                pool.install(|| study(Some(&hook)))
+                // `tx` is dropped here: the loop below ends with the study.
+            });
+            let (mut last, mut raised) = (0usize, None);
+            while let Ok((mut done, total)) = rx.recv() {
+                // Counts may arrive out of order from the pool's threads: take the
+                // largest waiting, report only increases.
+                while let Ok((d, _)) = rx.try_recv() {
+                    done = done.max(d);
+                }
+                if raised.is_some() || done <= last {
+                    continue;
+                }
+                last = done;
+                if let Err(e) = Python::attach(|py| cb.call1(py, (done, total)).map(|_| ())) {
+                    stop.store(true, Ordering::SeqCst);
+                    raised = Some(e);
+                }
+            }
+            let result = worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (result, raised)
+        })
+    });
+    match raised {
+        Some(e) => Err(e),
+        None => Ok(result),
     }
 }
 
@@ -69,20 +142,22 @@ fn bools<'py, T>(
 /// stopped), `amplitude_deg`, `mean_force_n`, `peak_force_n`, `contact_fraction`,
 /// `stopped`.
 #[pyfunction]
-#[pyo3(signature = (scenario, angles_deg, overrides = None, threads = None))]
+#[pyo3(signature = (scenario, angles_deg, overrides = None, threads = None, progress = None))]
 pub fn collision_sweep<'py>(
     py: Python<'py>,
     scenario: &Scenario,
     angles_deg: Vec<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
     threads: Option<&Bound<'py, PyAny>>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = Scenario::with_overrides(py, &scenario.inner, overrides)?;
     let pool = pool(threads)?;
-    let sw = py
-        .detach(|| pool.install(|| sim_collisions(&base, &angles_deg)))
-        .map_err(|e| rename_arg(e, "--angles-deg", "angles_deg"))
-        .py_err(py)?;
+    let sw = run_study(py, &pool, progress, |p| {
+        sim_collisions(&base, &angles_deg, p)
+    })?
+    .map_err(|e| rename_arg(e, "--angles-deg", "angles_deg"))
+    .py_err(py)?;
     let out = PyDict::new(py);
     out.set_item("angles_deg", PyArray1::from_slice(py, &angles_deg))?;
     out.set_item("free_frequency_hz", sw.free_frequency_hz)?;
@@ -137,18 +212,18 @@ fn pair_point<'py>(
 /// `frequency_right_hz`, `amplitude_left_deg`, `amplitude_right_deg`,
 /// `phase_difference_deg`, `phase_drift_deg`, `max_stretch_mm`.
 #[pyfunction]
-#[pyo3(signature = (scenario, ratios, overrides = None, threads = None))]
+#[pyo3(signature = (scenario, ratios, overrides = None, threads = None, progress = None))]
 pub fn inertia_ratio_sweep<'py>(
     py: Python<'py>,
     scenario: &Scenario,
     ratios: Vec<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
     threads: Option<&Bound<'py, PyAny>>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = Scenario::with_overrides(py, &scenario.inner, overrides)?;
     let pool = pool(threads)?;
-    let pts = py
-        .detach(|| pool.install(|| sim_ratios(&base, &ratios)))
+    let pts = run_study(py, &pool, progress, |p| sim_ratios(&base, &ratios, p))?
         .map_err(|e| rename_arg(e, "--ratios", "ratios"))
         .py_err(py)?;
     let out = PyDict::new(py);
@@ -182,18 +257,18 @@ fn drive<'py>(
 /// `frequency_rise_pct`, `amplitude_change_pct`, per drive (`"dsa"`, `"sync"`) a dict of
 /// `frequency_hz`, `amplitude_deg`, `at_stop`; `points` and `csv`.
 #[pyfunction]
-#[pyo3(signature = (scenario, cuts, overrides = None, threads = None))]
+#[pyo3(signature = (scenario, cuts, overrides = None, threads = None, progress = None))]
 pub fn damage_sweep<'py>(
     py: Python<'py>,
     scenario: &Scenario,
     cuts: Vec<f64>,
     overrides: Option<&Bound<'py, PyDict>>,
     threads: Option<&Bound<'py, PyAny>>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = Scenario::with_overrides(py, &scenario.inner, overrides)?;
     let pool = pool(threads)?;
-    let st = py
-        .detach(|| pool.install(|| wing_damage(&base, &cuts)))
+    let st = run_study(py, &pool, progress, |p| wing_damage(&base, &cuts, p))?
         .map_err(|e| rename_arg(e, "--cuts", "cuts"))
         .py_err(py)?;
     let out = PyDict::new(py);

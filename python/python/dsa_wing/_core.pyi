@@ -1,6 +1,6 @@
 """Type stubs of the extension module ``dsa_wing._core`` (src/*.rs)."""
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from os import PathLike
 from typing import Any, Union
 
@@ -181,18 +181,21 @@ def collision_sweep(
     angles_deg: list[float],
     overrides: Mapping[str, Any] | None = None,
     threads: int | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> dict[str, Any]: ...
 def inertia_ratio_sweep(
     scenario: Scenario,
     ratios: list[float],
     overrides: Mapping[str, Any] | None = None,
     threads: int | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> dict[str, Any]: ...
 def damage_sweep(
     scenario: Scenario,
     cuts: list[float],
     overrides: Mapping[str, Any] | None = None,
     threads: int | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> dict[str, Any]: ...
 def telemetry_to_mcap(
     capture: str | PathLike[str], out: str | PathLike[str], *, pwm_hz: float | None = None

@@ -11,6 +11,14 @@ The scenarios of the paper's figures are the repository's ``scenarios/``, shippe
 package (:mod:`dsa_wing.scenarios`) and accepted by name: ``"fig4_collision_neutral"``,
 ``"fig5_coupled_wings"``, ``"fig5gh_inertia_ratio"``, ``"fig6_damage_intact"``;
 ``scenario=None`` is the default robot, as everywhere in :mod:`dsa_wing`.
+
+``collision_sweep``, ``inertia_ratio_sweep`` and ``damage_sweep`` take ``progress``, a
+callable ``progress(done, total)`` in runs of the study (as :func:`dsa_wing.sweep`'s in
+grid points): called from the calling thread with increasing ``done`` ending at
+``total`` as the runs finish; a callback that raises stops the study (the runs already
+going finish) and its exception propagates, with no result. With tqdm:
+``bar = tqdm(total=N)``, ``N`` the run count each function states, and
+``progress=lambda done, total: bar.update(done - bar.n)``.
 """
 
 from __future__ import annotations
@@ -22,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._api import ScenarioLike, _numbers, _run_overrides, _scenario
+from ._api import Progress, ScenarioLike, _numbers, _run_overrides, _scenario
 from ._core import PairRun, ParameterError, Scenario, TrackwayRun
 
 
@@ -38,6 +46,13 @@ def _prepared(
     base = _scenario(scenario)
     flat = _run_overrides(base, duration_s, fidelity, seed, sections)
     return base.replace(flat) if flat else base
+
+
+def _progress(progress: Progress | None) -> Progress | None:
+    """``progress`` checked as :func:`dsa_wing.sweep` checks it."""
+    if progress is not None and not callable(progress):
+        raise TypeError("progress: must be a callable progress(done, total)")
+    return progress
 
 
 def _list(name: str, values: Iterable[float]) -> list[float]:
@@ -107,14 +122,19 @@ def collision_sweep(
     fidelity: str | None = None,
     seed: int | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
     **sections: Mapping[str, Any],
 ) -> CollisionSweep:
     """Fig. 4C–E: mean collision force, frequency and amplitude against the obstacle
     angle φ* (°), dSA against the synchronous drive — ``dsa-sim collisions SCENARIO
     --angles-deg ...``. The whole analysis window must lie after ``obstacle.t_on_s``
-    (``scenarios/fig4_collision_neutral.toml``: obstacle at 1 s, last 1 s of 2 s)."""
+    (``scenarios/fig4_collision_neutral.toml``: obstacle at 1 s, last 1 s of 2 s).
+    ``progress(done, total)`` (module doc) counts 1 + 2 × len(angles_deg) runs: the
+    unobstructed wing, then both drives at each angle."""
     sc = _prepared(scenario, duration_s, fidelity, seed, sections)
-    d = _core.collision_sweep(sc, _list("angles_deg", angles_deg), None, threads)
+    d = _core.collision_sweep(
+        sc, _list("angles_deg", angles_deg), None, threads, _progress(progress)
+    )
 
     def series(m: Mapping[str, np.ndarray]) -> CollisionSeries:
         return CollisionSeries(**{k: np.asarray(v) for k, v in m.items()})
@@ -230,14 +250,19 @@ def inertia_ratio_sweep(
     fidelity: str | None = None,
     seed: int | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
     **sections: Mapping[str, Any],
 ) -> InertiaRatioSweep:
     """Fig. 5G,H: frequency and amplitude of both wings against I1/I2, coupled and
     uncoupled — ``dsa-sim inertia-ratio SCENARIO --ratios ...``. The scenario must attach
     the strings (``coupling.strings = "crossed"``); ``scenarios/fig5gh_inertia_ratio.toml``
-    is the paper's (inertial beams, I2 = 695 g·mm²)."""
+    is the paper's (inertial beams, I2 = 695 g·mm²).
+    ``progress(done, total)`` (module doc) counts 2 × len(ratios) pair runs: coupled
+    and uncoupled at each ratio."""
     sc = _prepared(scenario, duration_s, fidelity, seed, sections)
-    d = _core.inertia_ratio_sweep(sc, _list("ratios", ratios), None, threads)
+    d = _core.inertia_ratio_sweep(
+        sc, _list("ratios", ratios), None, threads, _progress(progress)
+    )
 
     def series(m: Mapping[str, np.ndarray]) -> PairSeries:
         return PairSeries(**{k: np.asarray(v) for k, v in m.items()})
@@ -311,13 +336,16 @@ def damage_sweep(
     fidelity: str | None = None,
     seed: int | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
     **sections: Mapping[str, Any],
 ) -> DamageSweep:
     """Fig. 6C,D: frequency and amplitude of a cut wing (``wing.cut_fraction`` = each of
     ``cuts``), dSA against a synchronous drive that is not retuned — ``dsa-sim damage
-    SCENARIO --cuts ...`` (protocol: ``dsa_sim::damage``, docs/physics.md §12)."""
+    SCENARIO --cuts ...`` (protocol: ``dsa_sim::damage``, docs/physics.md §12).
+    ``progress(done, total)`` (module doc) counts 12 + 2 × len(cuts) runs: the
+    calibration's 12 one after the other, then both drives at each cut in parallel."""
     sc = _prepared(scenario, duration_s, fidelity, seed, sections)
-    d = _core.damage_sweep(sc, _list("cuts", cuts), None, threads)
+    d = _core.damage_sweep(sc, _list("cuts", cuts), None, threads, _progress(progress))
 
     def series(m: Mapping[str, np.ndarray]) -> DriveSeries:
         return DriveSeries(**{k: np.asarray(v) for k, v in m.items()})
