@@ -252,12 +252,17 @@ fn describe(s: &Scenario, cfg: &ControllerConfig) -> String {
 }
 
 fn check_identical(what: &str, c: &Comparison) -> Result<(), String> {
+    check_rows(what, "period", c)
+}
+
+/// [`check_identical`] for a comparison whose rows are `row`s (periods, samples).
+fn check_rows(what: &str, row: &str, c: &Comparison) -> Result<(), String> {
     if c.identical() {
         return Ok(());
     }
     let (f, k, a, b) = c.first.unwrap_or(("?", 0, 0.0, 0.0));
     Err(format!(
-        "{what}: {} values differ over {} periods; first: {f} at period {k}: host-sim {a:e} \
+        "{what}: {} values differ over {} {row}s; first: {f} at {row} {k}: host-sim {a:e} \
          ({:#018x}), here {b:e} ({:#018x})",
         c.mismatches,
         c.periods,
@@ -493,26 +498,26 @@ fn compare_pair(a: &PairRun, b: &PairRun) -> Vec<(String, Comparison)> {
         ));
     }
     let bits = |v: &[[f64; 2]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
-    for (name, x, y) in [
-        ("string stretch", &a.stretch_m, &b.stretch_m),
-        ("string torque", &a.string_torque_n_m, &b.string_torque_n_m),
+    for (name, field, x, y) in [
+        ("string stretch", "stretch_m", &a.stretch_m, &b.stretch_m),
+        (
+            "string torque",
+            "string_torque_n_m",
+            &a.string_torque_n_m,
+            &b.string_torque_n_m,
+        ),
     ] {
         let (bx, by) = (bits(x), bits(y));
-        let differ =
-            bx.len().abs_diff(by.len()) + bx.iter().zip(&by).filter(|(p, q)| p != q).count();
+        let pairs = || bx.iter().zip(&by).enumerate().filter(|(_, (p, q))| p != q);
         out.push((
             name.to_string(),
             Comparison {
                 periods: x.len().min(y.len()),
-                mismatches: differ,
-                first: bx.iter().zip(&by).position(|(p, q)| p != q).map(|i| {
-                    (
-                        name_static(name),
-                        i / 2,
-                        f64::from_bits(bx[i]),
-                        f64::from_bits(by[i]),
-                    )
-                }),
+                mismatches: bx.len().abs_diff(by.len()) + pairs().count(),
+                // Row = period (two values per period: [left, right]).
+                first: pairs()
+                    .next()
+                    .map(|(i, (p, q))| (field, i / 2, f64::from_bits(*p), f64::from_bits(*q))),
                 max_abs: Vec::new(),
             },
         ));
@@ -528,14 +533,6 @@ fn compare_pair(a: &PairRun, b: &PairRun) -> Vec<(String, Comparison)> {
         },
     ));
     out
-}
-
-fn name_static(name: &str) -> &'static str {
-    if name == "string stretch" {
-        "stretch_m"
-    } else {
-        "string_torque_n_m"
-    }
 }
 
 fn pil_pair(a: &ScenarioArgs, q: &QemuOptions) -> Result<(), String> {
@@ -630,7 +627,12 @@ fn pil_pair(a: &ScenarioArgs, q: &QemuOptions) -> Result<(), String> {
     }
     let mut failed = Vec::new();
     for (what, c) in compare_pair(&reference, &run) {
-        match check_identical(&what, &c) {
+        let row = if what.ends_with("samples") {
+            "sample"
+        } else {
+            "period"
+        };
+        match check_rows(&what, row, &c) {
             Ok(()) => println!("dsa-pil pil-pair: {what}: {} rows bit-identical", c.periods),
             Err(e) => {
                 println!("dsa-pil pil-pair: {e}");
