@@ -6,7 +6,7 @@
 //! dsa-sim sweep [SCENARIO.toml] --mu START:STOP:N --r3 START:STOP:N [--fidelity averaged]
 //!             [--out grid.csv]
 //! dsa-sim stability [SCENARIO.toml] [--set key=value]... [--json]
-//! dsa-sim calibrate [SCENARIO.toml] [--points N] [--out table.toml] [--json]
+//! dsa-sim calibrate [SCENARIO.toml] [--log rig.csv|rig.mcap] [--points N] [--out table.toml] [--json]
 //! dsa-sim collisions [SCENARIO.toml] --angles-deg 67.5,45,22.5,0,-22.5 [--out fig4.csv]
 //! dsa-sim pair [SCENARIO.toml] [--set key=value]... [--out pair.mcap] [--json]
 //! dsa-sim inertia-ratio [SCENARIO.toml] --ratios 0.88,1,1.23 [--out fig5gh.csv]
@@ -74,7 +74,8 @@ enum Cmd {
     Sweep(SweepArgs),
     /// Eigenvalues of the linearised loop and the Hopf thresholds in μ and r3.
     Stability(StabilityArgs),
-    /// Fit a monotone back-EMF → speed table from a simulated calibration run.
+    /// Fit a monotone back-EMF → speed table from a simulated calibration run, or from a
+    /// recorded calibration log (`--log`: terminal readings and a reference speed).
     Calibrate(CalibrateArgs),
     /// Paper Fig. 4: obstacle-angle sweep, dSA and synchronous drive, to a CSV.
     Collisions(CollisionsArgs),
@@ -162,6 +163,18 @@ struct CalibrateArgs {
     /// Table points (2–16).
     #[arg(long, default_value_t = 9)]
     points: usize,
+    /// Fit a recorded calibration log instead of a simulated run: a CSV (`v_diff_v` or
+    /// `v1_v`,`v2_v`; `omega_ref_rad_s`; optional `t_s`) or an MCAP
+    /// (`/<wing>/terminals` `v_diff_v`, `/<wing>/reference` `omega_rad_s`); docs/identify.md.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Topic prefix of an MCAP calibration log (wing0, left, right); default: the first
+    /// with both topics.
+    #[arg(long)]
+    wing: Option<String>,
+    /// Speed (rad/s) the reference must reach in both directions, else the log is refused.
+    #[arg(long = "min-speed-rad-s", default_value_t = dsa_sim::studies::calibrate::DEFAULT_MIN_SPEED_RAD_S)]
+    min_speed_rad_s: f64,
     /// Write the `[calibration]` TOML snippet here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -559,9 +572,22 @@ fn cmd_stability(a: StabilityArgs) -> CmdResult {
 }
 
 fn cmd_calibrate(a: CalibrateArgs) -> CmdResult {
-    check_out(a.out.as_deref(), CAL_PARTIAL, &[a.s.scenario.as_deref()])?;
+    check_out(
+        a.out.as_deref(),
+        CAL_PARTIAL,
+        &[a.s.scenario.as_deref(), a.log.as_deref()],
+    )?;
     let sc = a.s.load()?;
-    let fit = calibrate(&sc, &CalibrationOptions { points: a.points })?;
+    let opts = CalibrationOptions {
+        points: a.points,
+        min_speed_rad_s: a.min_speed_rad_s,
+    };
+    let fit = match &a.log {
+        Some(log) => {
+            dsa_sim::studies::calibrate::calibrate_from_file(&sc, log, a.wing.as_deref(), &opts)?
+        }
+        None => calibrate(&sc, &opts)?,
+    };
     if let Some(path) = &a.out {
         write_atomic(path, CAL_PARTIAL, fit.to_toml().as_bytes())?;
     }
