@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 
 mod convert;
 mod errors;
+mod identify;
 mod pair;
 mod run;
 mod scenario;
@@ -26,6 +27,8 @@ mod trackway;
 mod _core {
     #[pymodule_export]
     use crate::errors::{ParameterError, UnknownKeyError};
+    #[pymodule_export]
+    use crate::identify::{calibrate, identify, tune};
     #[pymodule_export]
     use crate::pair::{simulate_pair, PairRun};
     #[pymodule_export]

@@ -833,6 +833,25 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
             "must be in (0, 100]",
         ));
     }
+    // The keys' ranges (config/params.rs: motor.ke_v_s_per_rad, motor.resistance_ohm,
+    // bridge.supply_v, bridge.diode_drop_v).
+    let ranges = [
+        ("--ke-v-s-per-rad", o.ke_v_s_per_rad, 1e-5, 10.0),
+        ("--resistance-ohm", o.resistance_ohm, 0.01, 1e4),
+        ("--supply-v", o.supply_v, 1.0, 60.0),
+        ("diode_drop_v", Some(o.diode_drop_v), 0.0, 3.0),
+    ];
+    for (name, x, lo, hi) in ranges {
+        if let Some(x) = x {
+            if !(x >= lo && x <= hi) {
+                return Err(SimError::invalid(
+                    name,
+                    x,
+                    format!("must be in [{lo}, {hi}]"),
+                ));
+            }
+        }
+    }
     let mut bl = load_board_log(log, o)?;
     let t = bl.period;
     let n = bl.duty.len();

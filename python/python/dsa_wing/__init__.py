@@ -4,7 +4,8 @@ A thin layer over the Rust simulator ``dsa_sim`` (the same closed loop around th
 ``dsa-core`` controller as the ``dsa-sim`` command and the firmware), with numpy arrays
 out, sweeps in parallel with the GIL released, MCAP logs, the paper's Fig. 4–6 studies
 (:func:`collision_sweep`, :func:`simulate_pair`, :func:`inertia_ratio_sweep`,
-:func:`damage_sweep`, :func:`trackway`), and the paper's figures in :mod:`dsa_wing.figures`.
+:func:`damage_sweep`, :func:`trackway`), identification and tuning (:func:`identify`,
+:func:`tune`, :func:`calibrate`), and the paper's figures in :mod:`dsa_wing.figures`.
 
 >>> import dsa_wing
 >>> run = dsa_wing.simulate(dsa={"mu": 125, "r3_per_s": 60})
@@ -41,6 +42,7 @@ from ._core import (
     telemetry_to_mcap,
 )
 from ._core import PairRun, TrackwayRun
+from ._identify import Calibration, Estimate, Identification, Tuning, calibrate, identify, tune
 from ._mcap import McapError, RecordedRun, read_mcap
 from . import scenarios
 from ._studies import (
@@ -58,6 +60,13 @@ from ._studies import (
 )
 
 __all__ = [
+    "Calibration",
+    "Estimate",
+    "Identification",
+    "Tuning",
+    "calibrate",
+    "identify",
+    "tune",
     "CollisionSeries",
     "CollisionSweep",
     "DamageSweep",

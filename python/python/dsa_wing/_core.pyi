@@ -200,3 +200,24 @@ def telemetry_to_mcap(
 def check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> None: ...
 def check_sweep_size(n_mu: int, n_r3: int) -> None: ...
 def check_threads(threads: int | None = None) -> None: ...
+def identify(
+    log: str | PathLike[str],
+    *,
+    ke_v_s_per_rad: float | None = None,
+    resistance_ohm: float | None = None,
+    use_current: bool = True,
+    supply_v: float | None = None,
+    kernel_ms: float | None = None,
+    wing: str | None = None,
+) -> tuple[dict[str, Any], Scenario | None]: ...
+def tune(
+    scenario: Scenario, frequency_hz: float, amplitude_deg: float
+) -> tuple[dict[str, Any], Scenario]: ...
+def calibrate(
+    scenario: Scenario,
+    *,
+    log: str | PathLike[str] | None = None,
+    points: int | None = None,
+    min_speed_rad_s: float | None = None,
+    wing: str | None = None,
+) -> tuple[dict[str, Any], str]: ...
