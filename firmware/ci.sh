@@ -14,7 +14,8 @@
 #      `cargo qemu` (the QEMU runner alias) boots the image on a generated stimulus;
 #   4. a short processor-in-the-loop case: host-sim's plant closed around the firmware in
 #      QEMU for 1000 periods, bit-identical to host-sim's own closed loop
-#      (`make pil` / firmware/pil.sh runs the long ones).
+#      (`make pil` / firmware/pil.sh runs the long ones);
+#   5. identify from the board's telemetry of a 2 s PIL run with the chirp drive.
 # Exits non-zero on any failure. Cache: firmware/target (or $CARGO_TARGET_DIR).
 set -euo pipefail
 # shellcheck source=common.sh
@@ -143,5 +144,53 @@ say "PIL: host-sim's switching plant around the firmware in QEMU, 1000 periods (
 fw_pil --fidelity switching --duration-s 0.5 --rl-compensation on
 say "PIL: the same with RL compensation off (sent to the board as a SetRlCompensation frame)"
 fw_pil --fidelity switching --duration-s 0.5 --rl-compensation off
-say "checks: host tests, STM32G431 build and size (and its defmt build), QEMU bit-exact replay and telemetry (recorded and synthetic), telemetry-to-mcap, PIL"
-echo "firmware: 4 passed, 0 failed"
+# --- 5. identify from the board's telemetry of a PIL chirp run (issue 12) ------------
+# The firmware runs the chirp synchronous drive (SetSyncBand, telemetry revision 1.2) in
+# QEMU around host-sim's switching plant (default robot with 0.3 N·mm gearbox Coulomb
+# friction, as host-sim/tests/identify.rs); its telemetry.bin goes through
+# telemetry-to-mcap; identify reads only those board topics (terminals, duty every second
+# period, supply). With Ke and R given: I and k within 2 % of the lumped values, b, Γ, τc
+# within 10 % (the issue's tolerances); without them only the groups, I·R/Ke² and k·R/Ke²
+# within 2 %. The truth is the default robot's keys (`dsa-sim keys --json`).
+say "PIL chirp run (sync.waveform = chirp over SetSyncBand) → telemetry-to-mcap → identify"
+ID="$TGT/pil-identify"
+COULOMB_N_MM=0.3
+mkdir -p "$ID"
+timeout 600 "$PIL" pil --kernel "$QEMU_ELF" --dir "$ID" --fidelity switching \
+    --rl-compensation on --set sim.mode=sync --set sync.waveform=chirp \
+    --set sync.amplitude=0.3 --set sync.chirp_duration_s=2 \
+    --set motor.coulomb_n_mm="$COULOMB_N_MM" --duration-s 2 --set sim.analysis_window_s=2 |
+    tail -1
+"$SIM" telemetry-to-mcap "$ID/telemetry.bin" --out "$ID/telemetry.mcap" --pwm-hz 2000 \
+    --json >"$ID/telemetry-summary.json"
+"$SIM" keys --json >"$ID/keys.json"
+KE="$(jq '.[] | select(.key == "motor.ke_v_s_per_rad") | .default' "$ID/keys.json")"
+R_OHM="$(jq '.[] | select(.key == "motor.resistance_ohm") | .default' "$ID/keys.json")"
+"$SIM" identify "$ID/telemetry.mcap" --ke-v-s-per-rad "$KE" --resistance-ohm "$R_OHM" \
+    --json >"$ID/identify.json"
+"$SIM" identify "$ID/telemetry.mcap" --json >"$ID/groups.json"
+CHECKED="$(jq -n -r --slurpfile k "$ID/keys.json" --slurpfile id "$ID/identify.json" \
+    --slurpfile g "$ID/groups.json" --argjson tc "$COULOMB_N_MM" '
+    def key(n): ($k[0][] | select(.key == n) | .default);
+    def est(d; n): (d.parameters[] | select(.name == n) | .value);
+    def rel(got; want): ((got - want) / want);
+    (key("wing.inertia_g_mm2") + key("motor.inertia_g_mm2")) as $i
+    | key("motor.resistance_ohm") as $r | key("motor.ke_v_s_per_rad") as $ke
+    | [["I", rel(est($id[0]; "inertia_total_g_mm2"); $i), 0.02],
+       ["k", rel(est($id[0]; "wing.stiffness_n_mm_per_rad"); key("wing.stiffness_n_mm_per_rad")), 0.02],
+       ["b", rel(est($id[0]; "motor.viscous_n_mm_s_per_rad"); key("motor.viscous_n_mm_s_per_rad")), 0.10],
+       ["Γ", rel(est($id[0]; "wing.drag_n_mm_s2_per_rad2"); key("wing.drag_n_mm_s2_per_rad2")), 0.10],
+       ["τc", rel(est($id[0]; "motor.coulomb_n_mm"); $tc), 0.10],
+       ["I·R/Ke²", rel(est($g[0]; "I·R/Ke²"); $i * 1e-9 * $r / ($ke * $ke)), 0.02],
+       ["k·R/Ke²", rel(est($g[0]; "k·R/Ke²"); key("wing.stiffness_n_mm_per_rad") * 1e-3 * $r / ($ke * $ke)), 0.02]]
+    | (map("\(.[0]) \(.[1] * 1000 | round / 10)%") | join(", ")) + " "
+      + (if all(.[]; (.[1] | fabs) < .[2]) and ($id[0].physical) and ($g[0].physical | not)
+         then "PASS" else "FAIL" end)')"
+say "identify from the PIL telemetry (Ke, R given; then groups only): $CHECKED"
+case "$CHECKED" in *PASS) ;; *)
+    say "FAIL: identify from the PIL telemetry is outside 2 % (I, k, groups) / 10 % (b, Γ, τc)"
+    exit 1 ;;
+esac
+
+say "checks: host tests, STM32G431 build and size (and its defmt build), QEMU bit-exact replay and telemetry (recorded and synthetic), telemetry-to-mcap, PIL, identify from PIL telemetry"
+echo "firmware: 5 passed, 0 failed"

@@ -44,11 +44,21 @@ pub enum Field {
     RlKeVSPerRad = 18,
     /// `SetRlCompensation::diode_drop_v` (wire code 19).
     RlDiodeDropV = 19,
+    /// `SetSyncBand::shape` (wire code 20; revision 1.2).
+    SyncShape = 20,
+    /// `SetSyncBand::band_start_hz` (wire code 21).
+    BandStartHz = 21,
+    /// `SetSyncBand::band_end_hz` (wire code 22).
+    BandEndHz = 22,
+    /// `SetSyncBand::chirp_duration_s` (wire code 23).
+    ChirpDurationS = 23,
+    /// `SetSyncBand::tones` (wire code 24).
+    Tones = 24,
 }
 
 impl Field {
     /// Every field, in wire-code order.
-    pub const ALL: [Self; 19] = [
+    pub const ALL: [Self; 24] = [
         Self::Wing,
         Self::OmegaValid,
         Self::BridgeMode,
@@ -68,6 +78,11 @@ impl Field {
         Self::RlInductanceH,
         Self::RlKeVSPerRad,
         Self::RlDiodeDropV,
+        Self::SyncShape,
+        Self::BandStartHz,
+        Self::BandEndHz,
+        Self::ChirpDurationS,
+        Self::Tones,
     ];
 
     /// The field's name as written in the docs and in the Rust structs.
@@ -96,6 +111,11 @@ impl Field {
             Self::RlInductanceH => "inductance_h",
             Self::RlKeVSPerRad => "ke_v_s_per_rad",
             Self::RlDiodeDropV => "diode_drop_v",
+            Self::SyncShape => "shape",
+            Self::BandStartHz => "band_start_hz",
+            Self::BandEndHz => "band_end_hz",
+            Self::ChirpDurationS => "chirp_duration_s",
+            Self::Tones => "tones",
         }
     }
 
@@ -124,6 +144,11 @@ impl Field {
             Self::RlInductanceH => "finite, 0 < inductance_h <= 1 (0 when off)",
             Self::RlKeVSPerRad => "finite, 0 <= ke_v_s_per_rad <= 100 (0 when off)",
             Self::RlDiodeDropV => "finite, 0 <= diode_drop_v <= 10 (0 when off)",
+            Self::SyncShape => "0 sine, 1 chirp or 2 multisine",
+            Self::BandStartHz => "finite, 0 <= band_start_hz <= 1000",
+            Self::BandEndHz => "finite, 0 <= band_end_hz <= 1000",
+            Self::ChirpDurationS => "finite, 0 < chirp_duration_s <= 1e4",
+            Self::Tones => "1 <= tones <= 32",
         }
     }
 
@@ -136,7 +161,7 @@ impl Field {
         self as u8
     }
 
-    /// Field for a wire code, `None` for 0 or any code above 19.
+    /// Field for a wire code, `None` for 0 or any code above 24.
     ///
     /// ```
     /// use dsa_telemetry::Field;
@@ -164,6 +189,11 @@ impl Field {
             17 => Some(Self::RlInductanceH),
             18 => Some(Self::RlKeVSPerRad),
             19 => Some(Self::RlDiodeDropV),
+            20 => Some(Self::SyncShape),
+            21 => Some(Self::BandStartHz),
+            22 => Some(Self::BandEndHz),
+            23 => Some(Self::ChirpDurationS),
+            24 => Some(Self::Tones),
             _ => None,
         }
     }

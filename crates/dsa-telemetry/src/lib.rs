@@ -61,9 +61,9 @@ mod wire;
 pub use decoder::{Decoder, Feed};
 pub use error::{DecodeError, EncodeError, Field};
 pub use message::{
-    Command, CommandKind, Frame, FrameType, Message, RlParams, Sample, Status, MU_MAX,
+    Command, CommandKind, Frame, FrameType, Message, RlParams, Sample, Status, SyncShape, MU_MAX,
     R3_MAX_PER_S, RL_DIODE_DROP_MAX_V, RL_INDUCTANCE_MAX_H, RL_KE_MAX_V_S_PER_RAD,
-    RL_RESISTANCE_MAX_OHM, SYNC_FREQUENCY_MAX_HZ,
+    RL_RESISTANCE_MAX_OHM, SYNC_CHIRP_MAX_S, SYNC_FREQUENCY_MAX_HZ, SYNC_MAX_TONES,
 };
 pub use types::{BridgeMode, ControllerMode, FaultFlags, Wing, WingMask};
 pub use wire::{checksum, decode_payload, encode_into, encode_payload};
@@ -73,7 +73,7 @@ pub use wire::{checksum, decode_payload, encode_into, encode_payload};
 /// the CRC bumps it. A *new* frame type does not (an older receiver rejects it as
 /// [`DecodeError::UnknownType`] and applies nothing; every existing frame is unchanged):
 /// revision 1.1 of version 1 added [`FrameType::SetRlCompensation`] (`0x14`) and field
-/// codes 15–19.
+/// codes 15–19, revision 1.2 [`FrameType::SetSyncBand`] (`0x15`) and field codes 20–24.
 ///
 /// ```
 /// assert_eq!(dsa_telemetry::VERSION, 1);

@@ -9,6 +9,11 @@ pub const MU_MAX: f32 = 1.0e4;
 pub const R3_MAX_PER_S: f32 = 1.0e4;
 /// Upper bound of [`CommandKind::SetSync::frequency_hz`] (inclusive), in Hz.
 pub const SYNC_FREQUENCY_MAX_HZ: f32 = 1000.0;
+/// Upper bound of [`CommandKind::SetSyncBand::chirp_duration_s`] (inclusive), s.
+pub const SYNC_CHIRP_MAX_S: f32 = 1.0e4;
+/// Upper bound of [`CommandKind::SetSyncBand::tones`] (inclusive; dsa-core's
+/// `MULTISINE_MAX_TONES`).
+pub const SYNC_MAX_TONES: u8 = 32;
 /// Upper bound of [`RlParams::resistance_ohm`] (inclusive), Ω.
 pub const RL_RESISTANCE_MAX_OHM: f32 = 1.0e4;
 /// Upper bound of [`RlParams::inductance_h`] (inclusive), H.
@@ -33,6 +38,45 @@ pub struct RlParams {
     pub ke_v_s_per_rad: f32,
     /// Body-diode drop `V_f`, V: finite, `0 <= Vf <= 10`.
     pub diode_drop_v: f32,
+}
+
+/// The waveform of the synchronous drive ([`CommandKind::SetSyncBand`]; dsa-core's
+/// `sync_drive::SyncWaveform`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SyncShape {
+    /// `amplitude · sin(2π frequency_hz t + phase_rad)`, wire code 0.
+    Sine = 0,
+    /// A linear sweep over the band, repeated every `chirp_duration_s`, wire code 1.
+    Chirp = 1,
+    /// `tones` Schroeder-phased sines spread evenly over the band, wire code 2.
+    Multisine = 2,
+}
+
+impl SyncShape {
+    /// Wire code.
+    ///
+    /// ```
+    /// assert_eq!(dsa_telemetry::SyncShape::Chirp.code(), 1);
+    /// ```
+    pub const fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// Shape for a wire code, `None` for unknown codes.
+    ///
+    /// ```
+    /// use dsa_telemetry::SyncShape;
+    /// assert_eq!(SyncShape::from_code(2), Some(SyncShape::Multisine));
+    /// assert_eq!(SyncShape::from_code(3), None);
+    /// ```
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            0 => Some(Self::Sine),
+            1 => Some(Self::Chirp),
+            2 => Some(Self::Multisine),
+            _ => None,
+        }
+    }
 }
 
 /// One wing's state over one PWM period (firmware → host), sent once per period per wing.
@@ -117,6 +161,24 @@ pub enum CommandKind {
         /// `Some` = on with these values, `None` = off.
         params: Option<RlParams>,
     },
+    /// The synchronous drive's waveform and band (revision 1.2): a sine (then
+    /// [`CommandKind::SetSync`]'s frequency applies), or a chirp / multisine over
+    /// `[band_start_hz, band_end_hz]` for system identification. Amplitude and phase stay
+    /// [`CommandKind::SetSync`]'s. The receiver's controller also requires a multisine's
+    /// band to be increasing, which the wire does not check.
+    SetSyncBand {
+        /// The waveform.
+        shape: SyncShape,
+        /// Lowest (chirp: first) frequency, Hz: finite, `0 <= band_start_hz <= 1000`.
+        band_start_hz: f32,
+        /// Highest (chirp: last) frequency, Hz: finite, `0 <= band_end_hz <= 1000`.
+        band_end_hz: f32,
+        /// Chirp: one sweep's duration, s: finite, `0 < chirp_duration_s <= 1e4`
+        /// ([`SYNC_CHIRP_MAX_S`]).
+        chirp_duration_s: f32,
+        /// Multisine: number of tones, `1 <= tones <= 32` ([`SYNC_MAX_TONES`]).
+        tones: u8,
+    },
 }
 
 impl Command {
@@ -169,6 +231,24 @@ impl Command {
                 )?;
                 check(phase_rad.is_finite(), Field::PhaseRad)
             }
+            CommandKind::SetSyncBand {
+                shape: _,
+                band_start_hz,
+                band_end_hz,
+                chirp_duration_s,
+                tones,
+            } => {
+                let band = |f: f32| f.is_finite() && (0.0..=SYNC_FREQUENCY_MAX_HZ).contains(&f);
+                check(band(band_start_hz), Field::BandStartHz)?;
+                check(band(band_end_hz), Field::BandEndHz)?;
+                check(
+                    chirp_duration_s.is_finite()
+                        && chirp_duration_s > 0.0
+                        && chirp_duration_s <= SYNC_CHIRP_MAX_S,
+                    Field::ChirpDurationS,
+                )?;
+                check((1..=SYNC_MAX_TONES).contains(&tones), Field::Tones)
+            }
             CommandKind::SetRlCompensation { params: None } => Ok(()),
             CommandKind::SetRlCompensation {
                 params:
@@ -218,6 +298,7 @@ impl Command {
             CommandKind::SetMode { .. } => FrameType::SetMode,
             CommandKind::SetSync { .. } => FrameType::SetSync,
             CommandKind::SetRlCompensation { .. } => FrameType::SetRlCompensation,
+            CommandKind::SetSyncBand { .. } => FrameType::SetSyncBand,
         }
     }
 }
@@ -332,6 +413,8 @@ pub enum FrameType {
     /// [`CommandKind::SetRlCompensation`], code `0x14`, 18-byte body (protocol version 1,
     /// added in revision 1.1: an older receiver rejects it as an unknown type).
     SetRlCompensation = 0x14,
+    /// [`CommandKind::SetSyncBand`], code `0x15`, 15-byte body (revision 1.2).
+    SetSyncBand = 0x15,
 }
 
 impl FrameType {
@@ -339,7 +422,7 @@ impl FrameType {
     pub const MAX_BODY_LEN: usize = 34;
 
     /// Every frame type, in code order.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Sample,
         Self::Status,
         Self::SetDsa,
@@ -347,6 +430,7 @@ impl FrameType {
         Self::SetMode,
         Self::SetSync,
         Self::SetRlCompensation,
+        Self::SetSyncBand,
     ];
 
     /// Wire code.
@@ -374,6 +458,7 @@ impl FrameType {
             0x12 => Some(Self::SetMode),
             0x13 => Some(Self::SetSync),
             0x14 => Some(Self::SetRlCompensation),
+            0x15 => Some(Self::SetSyncBand),
             _ => None,
         }
     }
@@ -391,6 +476,7 @@ impl FrameType {
             Self::SetDutyLimit => 5,
             Self::SetMode => 2,
             Self::SetRlCompensation => 18,
+            Self::SetSyncBand => 15,
         }
     }
 
@@ -409,6 +495,7 @@ impl FrameType {
                 | Self::SetMode
                 | Self::SetSync
                 | Self::SetRlCompensation
+                | Self::SetSyncBand
         )
     }
 }

@@ -2,7 +2,9 @@
 
 use crate::cobs;
 use crate::error::{DecodeError, EncodeError, Field};
-use crate::message::{Command, CommandKind, Frame, FrameType, Message, RlParams, Sample, Status};
+use crate::message::{
+    Command, CommandKind, Frame, FrameType, Message, RlParams, Sample, Status, SyncShape,
+};
 use crate::types::{BridgeMode, ControllerMode, FaultFlags, Wing, WingMask};
 use crate::{CRC_LEN, HEADER_LEN, MAX_PAYLOAD_LEN, VERSION};
 
@@ -185,6 +187,19 @@ pub fn encode_payload(frame: &Frame, out: &mut [u8]) -> Result<usize, EncodeErro
                     w.f32(frequency_hz);
                     w.f32(phase_rad);
                 }
+                CommandKind::SetSyncBand {
+                    shape,
+                    band_start_hz,
+                    band_end_hz,
+                    chirp_duration_s,
+                    tones,
+                } => {
+                    w.u8(shape.code());
+                    w.f32(band_start_hz);
+                    w.f32(band_end_hz);
+                    w.f32(chirp_duration_s);
+                    w.u8(tones);
+                }
                 CommandKind::SetRlCompensation { params } => {
                     // Off: the on/off byte 0 and four zeros (the only valid off body).
                     let p = params.unwrap_or(RlParams {
@@ -295,7 +310,8 @@ pub fn decode_payload(payload: &[u8]) -> Result<Frame, DecodeError> {
         | FrameType::SetDutyLimit
         | FrameType::SetMode
         | FrameType::SetSync
-        | FrameType::SetRlCompensation => Message::Command(decode_command(frame_type, &mut r)?),
+        | FrameType::SetRlCompensation
+        | FrameType::SetSyncBand => Message::Command(decode_command(frame_type, &mut r)?),
     };
     Ok(Frame {
         seq: u16::from_le_bytes([seq_lo, seq_hi]),
@@ -356,6 +372,13 @@ fn decode_command(frame_type: FrameType, r: &mut Reader<'_>) -> Result<Command, 
             phase_rad: r.f32()?,
         },
         FrameType::SetRlCompensation => decode_rl(r)?,
+        FrameType::SetSyncBand => CommandKind::SetSyncBand {
+            shape: SyncShape::from_code(r.u8()?).ok_or(out_of_range(Field::SyncShape))?,
+            band_start_hz: r.f32()?,
+            band_end_hz: r.f32()?,
+            chirp_duration_s: r.f32()?,
+            tones: r.u8()?,
+        },
         // Not a command type: the caller only passes command types.
         FrameType::Sample | FrameType::Status => {
             return Err(DecodeError::UnknownType {

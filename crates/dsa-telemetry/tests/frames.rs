@@ -6,7 +6,7 @@ use common::*;
 use dsa_telemetry::{
     checksum, decode_payload, encode_into, encode_payload, BridgeMode, Command, CommandKind,
     ControllerMode, DecodeError, EncodeError, FaultFlags, Field, Frame, FrameType, Message,
-    RlParams, Sample, Status, Wing, WingMask, MAX_FRAME_LEN, MAX_PAYLOAD_LEN, VERSION,
+    RlParams, Sample, Status, SyncShape, Wing, WingMask, MAX_FRAME_LEN, MAX_PAYLOAD_LEN, VERSION,
 };
 use proptest::prelude::*;
 
@@ -166,6 +166,20 @@ fn command_and_status_layouts_are_as_documented() {
             [vec![0x01, 0x00], vec![0u8; 16]].concat(),
         ),
         (
+            cmd(
+                WingMask::BOTH,
+                CommandKind::SetSyncBand {
+                    shape: SyncShape::Chirp,
+                    band_start_hz: 5.0,
+                    band_end_hz: 40.0,
+                    chirp_duration_s: 4.0,
+                    tones: 12,
+                },
+            ),
+            0x15,
+            [vec![0x03, 0x01], f32s(&[5.0, 40.0, 4.0]), vec![12]].concat(),
+        ),
+        (
             Message::Status(Status {
                 accepted: 0x0A0B_0C0D,
                 rejected: 3,
@@ -238,6 +252,16 @@ fn round_trip_every_frame_type() {
             WingMask::RIGHT,
             CommandKind::SetRlCompensation { params: None },
         ),
+        cmd(
+            WingMask::LEFT,
+            CommandKind::SetSyncBand {
+                shape: SyncShape::Multisine,
+                band_start_hz: 0.0,
+                band_end_hz: 1000.0,
+                chirp_duration_s: 1.0e4,
+                tones: 32,
+            },
+        ),
     ];
     let mut rx = dsa_telemetry::Decoder::<MAX_PAYLOAD_LEN>::new();
     for (seq, message) in messages.into_iter().enumerate() {
@@ -247,7 +271,7 @@ fn round_trip_every_frame_type() {
         let got: Vec<_> = rx.feed(&bytes).collect();
         assert_eq!(got, [Ok(frame)]);
     }
-    assert_eq!((rx.frame_count(), rx.error_count()), (8, 0));
+    assert_eq!((rx.frame_count(), rx.error_count()), (9, 0));
 }
 
 // A sample's non-finite floats are telemetry, not errors: NaN (with its payload bits),
@@ -396,8 +420,18 @@ fn bad_enum_bytes_name_their_field() {
         decode_payload(&raw_payload(1, 0x12, 0, &[3, 3])),
         Err(DecodeError::OutOfRange { field: Field::Mode })
     );
+    // SetSyncBand's shape byte: 0 sine, 1 chirp, 2 multisine.
+    let band = [f32s(&[5.0, 40.0, 4.0]), vec![12]].concat();
+    for shape in [3u8, 0x80, 0xFF] {
+        assert_eq!(
+            decode_payload(&raw_payload(1, 0x15, 0, &[&[3, shape][..], &band].concat())),
+            Err(DecodeError::OutOfRange {
+                field: Field::SyncShape
+            })
+        );
+    }
     // Status reject pair: unknown code, and CRC code with a non-zero detail.
-    for pair in [[9u8, 0], [4, 1], [8, 0], [8, 20], [0, 1]] {
+    for pair in [[9u8, 0], [4, 1], [8, 0], [8, 25], [0, 1]] {
         let body = [&[0u8; 10][..], &pair].concat();
         assert_eq!(
             decode_payload(&raw_payload(1, 0x02, 0, &body)),
@@ -430,6 +464,13 @@ fn command_bounds_are_exact() {
         phase_rad,
     };
     let duty = |duty_max| CommandKind::SetDutyLimit { duty_max };
+    let band = |band_start_hz, band_end_hz, chirp_duration_s, tones| CommandKind::SetSyncBand {
+        shape: SyncShape::Chirp,
+        band_start_hz,
+        band_end_hz,
+        chirp_duration_s,
+        tones,
+    };
     let rl = |resistance_ohm, inductance_h, ke_v_s_per_rad, diode_drop_v| {
         CommandKind::SetRlCompensation {
             params: Some(RlParams {
@@ -451,6 +492,8 @@ fn command_bounds_are_exact() {
         duty(f32::from_bits(1)), // smallest subnormal, still > 0
         sync(0.0, 0.0, 0.0),
         sync(1.0, 1000.0, -1.0e30),
+        band(0.0, 1000.0, 1.0e4, 1),
+        band(1000.0, 0.0, f32::from_bits(1), 32),
     ];
     for kind in accepted {
         let c = Command {
@@ -485,6 +528,12 @@ fn command_bounds_are_exact() {
         (rl(9.0, 1e-4, 0.01, next_up(10.0)), Field::RlDiodeDropV),
         // Wire order: the first invalid field is named.
         (rl(-1.0, -1.0, -1.0, -1.0), Field::RlResistanceOhm),
+        (band(-f32::MIN_POSITIVE, 40.0, 4.0, 12), Field::BandStartHz),
+        (band(5.0, next_up(1000.0), 4.0, 12), Field::BandEndHz),
+        (band(5.0, 40.0, 0.0, 12), Field::ChirpDurationS),
+        (band(5.0, 40.0, next_up(1.0e4), 12), Field::ChirpDurationS),
+        (band(5.0, 40.0, 4.0, 0), Field::Tones),
+        (band(5.0, 40.0, 4.0, 33), Field::Tones),
     ];
     for x in nonfinite {
         rejected.push((dsa(x, 1.0, 0.5), Field::Mu));
@@ -498,6 +547,9 @@ fn command_bounds_are_exact() {
         rejected.push((rl(9.0, x, 0.01, 0.8), Field::RlInductanceH));
         rejected.push((rl(9.0, 1e-4, x, 0.8), Field::RlKeVSPerRad));
         rejected.push((rl(9.0, 1e-4, 0.01, x), Field::RlDiodeDropV));
+        rejected.push((band(x, 40.0, 4.0, 12), Field::BandStartHz));
+        rejected.push((band(5.0, x, 4.0, 12), Field::BandEndHz));
+        rejected.push((band(5.0, 40.0, x, 12), Field::ChirpDurationS));
     }
     for (kind, field) in rejected {
         let c = Command {
@@ -534,6 +586,21 @@ fn command_payload(c: &Command) -> Vec<u8> {
             frequency_hz,
             phase_rad,
         } => (0x13, f32s(&[amplitude, frequency_hz, phase_rad])),
+        CommandKind::SetSyncBand {
+            shape,
+            band_start_hz,
+            band_end_hz,
+            chirp_duration_s,
+            tones,
+        } => (
+            0x15,
+            [
+                vec![shape.code()],
+                f32s(&[band_start_hz, band_end_hz, chirp_duration_s]),
+                vec![tones],
+            ]
+            .concat(),
+        ),
         CommandKind::SetRlCompensation { params: None } => (0x14, vec![0u8; 17]),
         CommandKind::SetRlCompensation { params: Some(p) } => (
             0x14,

@@ -17,7 +17,9 @@
 //!   with what its ADC read in the period the board's last command drove; answers each
 //!   with the next command and plan on `pil-up` (formats in `dsa_firmware::pil`). The
 //!   setup's telemetry command frames configure the wings through `control::commands`,
-//!   the path the STM32G431's command link uses.
+//!   the path the STM32G431's command link uses. Writes `telemetry.bin` as the replay
+//!   does (the closed-loop run's telemetry, for `dsa-sim telemetry-to-mcap` and
+//!   `dsa-sim identify`).
 //!
 //! Run with
 //! `-icount shift=0 -semihosting-config enable=on,target=native` (see `.cargo/config.toml`):
@@ -34,7 +36,10 @@ use cortex_m_semihosting::{debug, hio};
 use dsa_core::controller::{Controller, Mode, TickInput};
 use dsa_core::estimator::TerminalSample;
 use dsa_firmware::control::commands::{self, CommandLog};
-use dsa_firmware::control::{boot_wing, report, wing::PeriodInput};
+use dsa_firmware::control::{
+    boot_wing, report,
+    wing::{PeriodInput, PeriodOutput},
+};
 use dsa_firmware::pil::{self, Ready, Reply, Setup};
 use dsa_firmware::stimulus::{
     StimulusHeader, StimulusRecord, OUTPUT_RECORD_LEN, STIMULUS_HEADER_LEN, STIMULUS_RECORD_LEN,
@@ -125,6 +130,7 @@ fn run_pil() -> Result<(), &'static str> {
         return Err("write pil-up");
     }
 
+    let mut tele = TelemetryOut::create()?;
     let mut rec = [0u8; STIMULUS_RECORD_LEN];
     let (mut total_counts, mut max_counts) = (0u64, 0u32);
     for period in 0..setup.n_periods {
@@ -144,16 +150,25 @@ fn run_pil() -> Result<(), &'static str> {
         if !up.write_all(&Reply::of(period, &o, dt).to_bytes()) {
             return Err("write pil-up");
         }
+        // The telemetry the robot would send, outside the timed region.
+        tele.period(
+            period,
+            r.samples(),
+            r.supply_v,
+            wing.controller().mode(),
+            &o,
+        )?;
     }
     down.close();
     up.close();
+    let (tele_frames, tele_bytes) = tele.finish()?;
     let k = u64::from(counts_per_kinstr.max(1));
     let n = u64::from(setup.n_periods.max(1));
     let _ = writeln!(
         out,
         "qemu board (pil): {} periods closed with the host plant; setup commands \
          {} accepted, {} rejected; instructions per control tick (control path): mean {} \
-         max {}",
+         max {}; telemetry: {tele_frames} Sample frames, {tele_bytes} bytes to telemetry.bin",
         setup.n_periods,
         log.accepted,
         log.rejected,
@@ -171,8 +186,7 @@ fn run() -> Result<(), &'static str> {
         .ok_or("cannot open stimulus.bin")?;
     let res = semihost::File::open(b"qemu-out.bin\0", semihost::MODE_WB)
         .ok_or("cannot create qemu-out.bin")?;
-    let tele = semihost::File::open(b"telemetry.bin\0", semihost::MODE_WB)
-        .ok_or("cannot create telemetry.bin")?;
+    let mut tele = TelemetryOut::create()?;
 
     let mut hdr = [0u8; STIMULUS_HEADER_LEN];
     if !stim.read_exact(&mut hdr) {
@@ -200,13 +214,6 @@ fn run() -> Result<(), &'static str> {
     let mut total_counts: u64 = 0;
     let mut max_counts: u32 = 0;
     let mut rec = [0u8; STIMULUS_RECORD_LEN];
-    // Telemetry as the STM32G431 sends it: one 0x00 before the first frame
-    // (docs/telemetry.md), then a frame per reported period with a running seq.
-    let mut tele_buf = [0u8; TELEMETRY_BATCH * MAX_FRAME_LEN];
-    let mut tele_len = 1usize;
-    let (mut tele_frames, mut tele_bytes) = (0u32, 0u64);
-    let mut seq: u16 = 0;
-    let mut last_terminals = TerminalSample::default();
     for period in 0..hdr.n_periods {
         if !stim.read_exact(&mut rec) {
             return Err("short stimulus record");
@@ -244,42 +251,20 @@ fn run() -> Result<(), &'static str> {
         }
 
         // Telemetry (outside the timed region), as the STM32G431's `end_period` builds it.
-        if let Some(last) = r.samples().last() {
-            last_terminals = *last;
-        }
-        if report::is_reported(period) {
-            let sample = report::telemetry_sample(
-                WingId::Left,
-                period,
-                last_terminals,
-                r.supply_v,
-                wing.controller().mode(),
-                &o,
-            );
-            if tele_buf.len() - tele_len < MAX_FRAME_LEN {
-                if !tele.write_all(&tele_buf[..tele_len]) {
-                    return Err("write telemetry.bin");
-                }
-                tele_bytes += tele_len as u64;
-                tele_len = 0;
-            }
-            let frame = Frame::new(seq, Message::Sample(sample));
-            seq = seq.wrapping_add(1);
-            tele_len += encode_into(&frame, &mut tele_buf[tele_len..])
-                .map_err(|_| "telemetry frame does not fit")?;
-            tele_frames += 1;
-        }
+        tele.period(
+            period,
+            r.samples(),
+            r.supply_v,
+            wing.controller().mode(),
+            &o,
+        )?;
     }
     if !res.write_all(&batch[..in_batch * OUTPUT_RECORD_LEN]) {
         return Err("write qemu-out.bin");
     }
-    if !tele.write_all(&tele_buf[..tele_len]) {
-        return Err("write telemetry.bin");
-    }
-    tele_bytes += tele_len as u64;
+    let (tele_frames, tele_bytes) = tele.finish()?;
     stim.close();
     res.close();
-    tele.close();
 
     let n = u64::from(hdr.n_periods.max(1));
     // Instructions = counts · 1000 / counts_per_kinstr.
@@ -300,6 +285,77 @@ fn run() -> Result<(), &'static str> {
         report::TELEMETRY_DECIMATION
     );
     Ok(())
+}
+
+/// The board's telemetry byte stream into `telemetry.bin`, as the STM32G431 sends it on
+/// its UART: one `0x00` before the first frame (docs/telemetry.md), then a `Sample` frame
+/// (running `seq`) per reported period (`report::TELEMETRY_DECIMATION`), built by
+/// `report::telemetry_sample` from the last synchronised reading seen.
+struct TelemetryOut {
+    file: semihost::File,
+    buf: [u8; TELEMETRY_BATCH * MAX_FRAME_LEN],
+    len: usize,
+    frames: u32,
+    bytes: u64,
+    seq: u16,
+    last: TerminalSample,
+}
+
+impl TelemetryOut {
+    fn create() -> Result<Self, &'static str> {
+        let file = semihost::File::open(b"telemetry.bin\0", semihost::MODE_WB)
+            .ok_or("cannot create telemetry.bin")?;
+        Ok(TelemetryOut {
+            file,
+            buf: [0u8; TELEMETRY_BATCH * MAX_FRAME_LEN],
+            len: 1,
+            frames: 0,
+            bytes: 0,
+            seq: 0,
+            last: TerminalSample::default(),
+        })
+    }
+
+    /// Period `period`'s frame, if it is a reported one.
+    fn period(
+        &mut self,
+        period: u32,
+        samples: &[TerminalSample],
+        supply_v: f32,
+        mode: Mode,
+        o: &PeriodOutput,
+    ) -> Result<(), &'static str> {
+        if let Some(last) = samples.last() {
+            self.last = *last;
+        }
+        if !report::is_reported(period) {
+            return Ok(());
+        }
+        let sample = report::telemetry_sample(WingId::Left, period, self.last, supply_v, mode, o);
+        if self.buf.len() - self.len < MAX_FRAME_LEN {
+            if !self.file.write_all(&self.buf[..self.len]) {
+                return Err("write telemetry.bin");
+            }
+            self.bytes += self.len as u64;
+            self.len = 0;
+        }
+        let frame = Frame::new(self.seq, Message::Sample(sample));
+        self.seq = self.seq.wrapping_add(1);
+        self.len += encode_into(&frame, &mut self.buf[self.len..])
+            .map_err(|_| "telemetry frame does not fit")?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Flushes and closes the file: (frames, bytes).
+    fn finish(mut self) -> Result<(u32, u64), &'static str> {
+        if !self.file.write_all(&self.buf[..self.len]) {
+            return Err("write telemetry.bin");
+        }
+        self.bytes += self.len as u64;
+        self.file.close();
+        Ok((self.frames, self.bytes))
+    }
 }
 
 /// SysTick counts per 1000 instructions, measured on a loop of known length

@@ -313,4 +313,52 @@ mod tests {
         assert_eq!(*w[1].controller().config(), before);
         assert_eq!((log.accepted, log.rejected), (0, 2));
     }
+
+    // SetSyncBand (protocol revision 1.2): a chirp reaches the controller's sync drive
+    // with its band, amplitude and frequency kept from SetSync; a multisine whose band
+    // decreases passes the wire's ranges but not dsa-core's validation, and changes nothing.
+    #[test]
+    fn sync_band_sets_the_waveform() {
+        use dsa_core::sync_drive::SyncWaveform;
+        use dsa_telemetry::SyncShape;
+        let mut w = wings();
+        let mut log = CommandLog::default();
+        let before = *w[0].controller().config().sync();
+        let band = |shape, start, end| {
+            Frame::new(
+                3,
+                Command {
+                    wings: WingMask::LEFT,
+                    kind: CommandKind::SetSyncBand {
+                        shape,
+                        band_start_hz: start,
+                        band_end_hz: end,
+                        chirp_duration_s: 2.0,
+                        tones: 8,
+                    },
+                },
+            )
+        };
+        assert_eq!(
+            apply(&mut w, &mut log, &band(SyncShape::Chirp, 5.0, 40.0)),
+            Outcome::Applied
+        );
+        let s = *w[0].controller().config().sync();
+        assert_eq!(s.waveform, SyncWaveform::Chirp);
+        assert_eq!(
+            (s.band_start_hz, s.band_end_hz, s.chirp_duration_s, s.tones),
+            (5.0, 40.0, 2.0, 8)
+        );
+        assert_eq!(
+            (s.amplitude, s.frequency_hz),
+            (before.amplitude, before.frequency_hz)
+        );
+        assert_eq!(*w[1].controller().config().sync(), before);
+        let chirp = *w[0].controller().config();
+        assert_eq!(
+            apply(&mut w, &mut log, &band(SyncShape::Multisine, 40.0, 5.0)),
+            Outcome::Rejected
+        );
+        assert_eq!(*w[0].controller().config(), chirp);
+    }
 }

@@ -5,7 +5,8 @@
 use dsa_core::controller::{Controller, ControllerConfig, Fault, Mode, TickInput, TickOutput};
 use dsa_core::estimator::TerminalSample;
 use dsa_core::mapper::{BridgeCommand, Direction, RlCompensation};
-use dsa_telemetry::{BridgeMode, CommandKind, ControllerMode, FaultFlags, RlParams};
+use dsa_core::sync_drive::SyncWaveform;
+use dsa_telemetry::{BridgeMode, CommandKind, ControllerMode, FaultFlags, RlParams, SyncShape};
 
 use super::guard::{FaultLatch, StallConfig, StallGuard};
 use super::timing::{BridgeSetting, PwmTiming, Schedule, ScheduleLimits, TickLimits};
@@ -194,6 +195,22 @@ impl Wing {
                 s.phase_rad = phase_rad;
                 cfg.to_builder().sync(s).try_build()
             }
+            CommandKind::SetSyncBand {
+                shape,
+                band_start_hz,
+                band_end_hz,
+                chirp_duration_s,
+                tones,
+            } => {
+                // dsa-core validates the band (a multisine's must increase).
+                let mut s = *cfg.sync();
+                s.waveform = core_waveform(shape);
+                s.band_start_hz = band_start_hz;
+                s.band_end_hz = band_end_hz;
+                s.chirp_duration_s = chirp_duration_s;
+                s.tones = tones;
+                cfg.to_builder().sync(s).try_build()
+            }
             CommandKind::SetRlCompensation { params } => {
                 // dsa-core validates R, L, Ke, Vf and L/R against duty_max and the period
                 // (which `try_build` sets from the configured PWM rate).
@@ -264,6 +281,24 @@ pub fn core_mode(m: ControllerMode) -> Mode {
         ControllerMode::Off => Mode::Off,
         ControllerMode::Async => Mode::Async,
         ControllerMode::Sync => Mode::Sync,
+    }
+}
+
+/// The controller's synchronous-drive waveform for a telemetry shape.
+pub fn core_waveform(s: SyncShape) -> SyncWaveform {
+    match s {
+        SyncShape::Sine => SyncWaveform::Sine,
+        SyncShape::Chirp => SyncWaveform::Chirp,
+        SyncShape::Multisine => SyncWaveform::Multisine,
+    }
+}
+
+/// The telemetry shape for a synchronous-drive waveform.
+pub fn telemetry_shape(w: SyncWaveform) -> SyncShape {
+    match w {
+        SyncWaveform::Sine => SyncShape::Sine,
+        SyncWaveform::Chirp => SyncShape::Chirp,
+        SyncWaveform::Multisine => SyncShape::Multisine,
     }
 }
 

@@ -21,7 +21,7 @@ use dsa_core::estimator::{SamplePlan, TerminalSample};
 use dsa_core::mapper::BridgeCommand;
 use dsa_firmware::control::boot_wing;
 use dsa_firmware::control::commands::{self, CommandLog, Outcome};
-use dsa_firmware::control::wing::{rl_params, telemetry_mode};
+use dsa_firmware::control::wing::{rl_params, telemetry_mode, telemetry_shape};
 use dsa_firmware::pil::{self, Ready, Reply, Setup};
 use dsa_sim::TickController;
 use dsa_telemetry::{
@@ -79,6 +79,13 @@ pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, St
             frequency_hz: want.sync().frequency_hz,
             phase_rad: want.sync().phase_rad,
         },
+        CommandKind::SetSyncBand {
+            shape: telemetry_shape(want.sync().waveform),
+            band_start_hz: want.sync().band_start_hz,
+            band_end_hz: want.sync().band_end_hz,
+            chirp_duration_s: want.sync().chirp_duration_s,
+            tones: want.sync().tones,
+        },
         CommandKind::SetMode {
             mode: telemetry_mode(mode),
         },
@@ -123,7 +130,7 @@ pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, St
     if got != want || wings[0].controller().mode() != mode {
         return Err(format!(
             "the scenario's controller differs from what the firmware can be set to over \
-             telemetry (μ, r3, κ, duty limit, RL compensation, sync drive, mode): keep the \
+             telemetry (μ, r3, κ, duty limit, RL compensation, sync drive and waveform, mode): keep the \
              other controller keys at their defaults.\n  scenario: {want:?}\n  firmware: \
              {got:?}"
         ));

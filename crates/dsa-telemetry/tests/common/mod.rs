@@ -5,7 +5,7 @@
 
 use dsa_telemetry::{
     cobs, encode_into, BridgeMode, Command, CommandKind, ControllerMode, DecodeError, FaultFlags,
-    Field, Frame, Message, RlParams, Sample, Status, Wing, WingMask, MAX_FRAME_LEN,
+    Field, Frame, Message, RlParams, Sample, Status, SyncShape, Wing, WingMask, MAX_FRAME_LEN,
 };
 use proptest::prelude::*;
 
@@ -181,6 +181,24 @@ pub fn any_command() -> impl Strategy<Value = Command> {
                     amplitude,
                     frequency_hz,
                     phase_rad
+                }
+            ),
+        (
+            0u8..3,
+            prop_oneof![0.0f32..=1000.0f32, Just(0.0f32), Just(1000.0f32)],
+            prop_oneof![0.0f32..=1000.0f32, Just(1000.0f32)],
+            prop_oneof![f32::MIN_POSITIVE..=1.0e4f32, Just(1.0e4f32)],
+            1u8..=32,
+        )
+            .prop_map(
+                |(shape, band_start_hz, band_end_hz, chirp_duration_s, tones)| {
+                    CommandKind::SetSyncBand {
+                        shape: SyncShape::from_code(shape).unwrap_or(SyncShape::Sine),
+                        band_start_hz,
+                        band_end_hz,
+                        chirp_duration_s,
+                        tones,
+                    }
                 }
             ),
         Just(CommandKind::SetRlCompensation { params: None }),
