@@ -183,7 +183,7 @@ CHECKED="$(jq -n -r --slurpfile k "$ID/keys.json" --slurpfile id "$ID/identify.j
        ["τc", rel(est($id[0]; "motor.coulomb_n_mm"); $tc), 0.10],
        ["I·R/Ke²", rel(est($g[0]; "I·R/Ke²"); $i * 1e-9 * $r / ($ke * $ke)), 0.02],
        ["k·R/Ke²", rel(est($g[0]; "k·R/Ke²"); key("wing.stiffness_n_mm_per_rad") * 1e-3 * $r / ($ke * $ke)), 0.02]]
-    | (map("\(.[0]) \(.[1] * 1000 | round / 10)%") | join(", ")) + " "
+    | (map("\(.[0]) \(.[1] * 10000 | round / 100)%") | join(", ")) + " "
       + (if all(.[]; (.[1] | fabs) < .[2]) and ($id[0].physical) and ($g[0].physical | not)
          then "PASS" else "FAIL" end)')"
 say "identify from the PIL telemetry (Ke, R given; then groups only): $CHECKED"

@@ -5,18 +5,16 @@
 //!
 //! Tolerances: I and k within 2 %, b, Γ, τ_c within 10 %, R within 1 % (the issue's).
 //! Measured (averaged plant, default ADC noise 0.8 mV ≈ 1 LSB): with the current topic
-//! I +0.02 %, k +0.03 %, b +1.1 %, Γ −0.4 %, τ_c −0.7 %, R −0.001 %, L +0.002 %; with R
-//! given and no current I −0.03 %, k −0.02 %, b +0.9 %, Γ −0.4 %, τ_c −0.5 %, L +0.3 %.
-//! Switching plant (`dsa-sim identify` by hand): current topic I +0.13 %, k +0.09 %,
-//! b −0.5 %, R −0.16 %; R given I −0.3 %, k −0.25 %. The remaining error is not
+//! I +0.007 %, k +0.03 %, b +0.9 %, Γ −0.07 %, τ_c −2.2 %, R +0.005 %, L −0.009 %; with R
+//! given and no current I +0.17 %, k +0.18 %, b +1.5 %, Γ −0.01 %, τ_c −2.7 %, L −1.1 %.
+//! Switching plant (`dsa-sim identify` by hand): current topic I +0.13 %, k +0.10 %,
+//! b −0.5 %, R −0.04 %; R given I −0.03 %, k −0.06 %. The remaining error is not
 //! differentiation bias (the filtered equation is exact, see `studies/identify.rs`) but
 //! noise and quantisation of the back-EMF entering the regressors (errors in variables),
 //! the interpolation between readings, and the averaged plant's linearisation of the period
-//! current in ω, which the identification's per-period model evaluates at the period's
-//! middle. The 2 % / 10 % bounds leave room for ADC noise ×4 (3.2 mV): with the current
-//! topic I −0.07 %, k −0.08 %, b +2.8 %, Γ −0.8 %, τ_c −1.8 %; with R given and no current
-//! I −1.8 %, k −1.8 % (the inductance, weakly identifiable without a current, drifts to
-//! 224 µH and trades against I and k) — that case is measured, not asserted.
+//! current in ω. ADC noise ×4 (3.2 mV): with the current topic I −0.07 %, k −0.07 %,
+//! b +2.8 %, Γ −0.65 %, τ_c −3.6 %; with R given and no current I +0.13 %, k +0.14 %,
+//! L −1.4 % ± 9.1 % (docs/identify.md has the whole table).
 
 use dsa_sim::config::params::KEY;
 use dsa_sim::config::scenario::Scenario;
@@ -122,6 +120,11 @@ fn identify_recovers_the_simulated_robot_from_a_chirp() {
     let id = identify_file(&path, &o).unwrap();
     assert_eq!(id.report.electrical, "resistance given");
     check(&id);
+    // L from the mechanical fit, with its interval (joint covariance with the mechanical
+    // parameters): the true 200 µH lies within it (measured 197.9 ± 5.3 µH).
+    let l = estimate(&id, KEY.motor.inductance_uh);
+    let l_true = Scenario::defaults().params().motor.inductance_uh;
+    assert!(l.ci95 > 0.0 && (l.value - l_true).abs() <= l.ci95, "{l:?}");
     // Board only, no R: the groups, and no robot.
     let o = IdentifyOptions {
         use_current: false,
@@ -192,4 +195,65 @@ fn identify_refuses_logs_that_do_not_excite() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("cut.mcap"), "{e}");
+}
+
+fn estimate(
+    id: &dsa_sim::studies::identify::Identification,
+    name: &str,
+) -> dsa_sim::studies::identify::Estimate {
+    id.report
+        .parameters
+        .iter()
+        .find(|e| e.name == name)
+        .cloned()
+        .unwrap_or_else(|| panic!("{name}"))
+}
+
+// 95 % intervals of R and L (issue 12), current topic: the larger of the electrical fit's
+// residual covariance (the joint (1/R, L/R) Jacobian, Newey–West inflated) and a
+// delete-a-block jackknife over 10 blocks of the log. Chirp logs (the 2 s sweep of
+// `chirp()`) with ADC noise ×4 (3.2 mV): on the 2 s log the true R (9 Ω) and L (200 µH)
+// lie within value ± ci95; the 6 s log (the sweep three times) narrows both intervals by
+// about √3 (asserted: by more than 1.4×). The intervals hold what varies — noise, and
+// model error that varies along the log — not the identifier's constant model-error
+// floor: R +0.005 % to +0.011 %, L −0.01 % to −0.04 % on the averaged plant (R −0.04 %,
+// L −0.03 % switching), measured on 2, 4 and 6 s logs; on the 6 s log that floor exceeds
+// the interval, so there the truth is asserted within ci95 plus the floor's bound (R 2e-4,
+// L 1e-3 relative). Measured: 2 s R 9.00047 ± 0.00116 Ω, L 199.953 ± 0.120 µH; 6 s
+// R 9.00100 ± 0.00062 Ω, L 199.917 ± 0.067 µH.
+#[test]
+fn r_and_l_intervals_hold_the_truth_and_shrink_with_a_longer_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = Scenario::defaults();
+    let (r_true, l_true) = (
+        truth.params().motor.resistance_ohm,
+        truth.params().motor.inductance_uh,
+    );
+    let mut widths = Vec::new();
+    for (seconds, r_floor, l_floor) in [(2.0, 0.0, 0.0), (6.0, 2e-4, 1e-3)] {
+        let path = log(dir.path(), &format!("chirp{seconds}.mcap"), |p| {
+            chirp(p);
+            p.sync.chirp_duration_s = 2.0;
+            p.sim.duration_s = seconds;
+            p.sim.analysis_window_s = seconds;
+            p.adc.noise_mv = 3.2;
+        });
+        let id = identify_file(&path, &IdentifyOptions::default()).unwrap();
+        let (r, l) = (
+            estimate(&id, KEY.motor.resistance_ohm),
+            estimate(&id, KEY.motor.inductance_uh),
+        );
+        assert!(r.ci95 > 0.0 && l.ci95 > 0.0 && !l.at_bound);
+        assert!(
+            (r.value - r_true).abs() <= r.ci95 + r_floor * r_true,
+            "{seconds} s: R {r:?}"
+        );
+        assert!(
+            (l.value - l_true).abs() <= l.ci95 + l_floor * l_true,
+            "{seconds} s: L {l:?}"
+        );
+        widths.push((r.ci95, l.ci95));
+    }
+    assert!(widths[0].0 > 1.4 * widths[1].0, "R: {widths:?}");
+    assert!(widths[0].1 > 1.4 * widths[1].1, "L: {widths:?}");
 }

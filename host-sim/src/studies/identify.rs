@@ -50,12 +50,18 @@
 //! or at the period's middle for the ideal textbook average (`sim.averaged_model =
 //! "ideal"`, which spreads the period-average torque over the whole period).
 //!
+//! `g` is evaluated at the back-EMF of the middle of the ON pulse (`emf` interpolated to
+//! `(k + |d|/2)T`; the period's middle for the ideal average), where the winding carries
+//! the period's current.
+//!
 //! - **With a current topic**: the mechanical equation takes the measured `ī`; the
 //!   electrical one `ī_k = θ g_k(τ_e)`, `θ = 1/R ≥ 0`, is a one-parameter constrained LS for
 //!   each `τ_e`, and `τ_e` the golden-section minimiser of its residual over
 //!   [0.5 µs, 500 µs].
 //! - **With R given** (`--resistance-ohm`): `ī = g(τ_e)/R` enters the mechanical equation;
-//!   `τ_e` is found by golden section on the mechanical residual.
+//!   `τ_e` is found by golden section on the mechanical residual relative to the filtered
+//!   torque's size, `‖Aθ − y(τ_e)‖²/‖y(τ_e)‖²` (the absolute residual would shrink with a
+//!   weaker modelled drive and run `τ_e` to the end of its range).
 //! - **Neither, or no K_e** (`--ke-v-s-per-rad`, else the log's
 //!   `calibration.ke_v_s_per_rad`, the board's calibration): velocity is known only in
 //!   volts and torque only as `K_t/R` × volts, so only the groups `I R/K_e²`, `b R/K_e²`,
@@ -72,6 +78,16 @@
 //! from the residual covariance `σ² (AᵀA)⁻¹`, inflated by the Bartlett (Newey–West)
 //! factor `1 + 2 Σ_l (1 − l/(L+1)) ρ_l` over the kernel's support `L = 2W/T`, because
 //! the filter correlates neighbouring residuals.
+//!
+//! R and L (current topic): the larger of the electrical fit's residual covariance (the
+//! joint Jacobian `[g, θ ∂g/∂τ_e]`, Newey–West inflated; `R = 1/θ`, `L = τ_e R` by the
+//! delta method) and a delete-a-block jackknife over [`JACKKNIFE_BLOCKS`] contiguous
+//! blocks. L with R given: `τ_e`'s marginal variance in the joint covariance of the
+//! mechanical parameters and `τ_e` (Jacobian `[A, −∂y/∂τ_e]`). Neither holds a constant
+//! model error (docs/identify.md: R +0.005 % on the averaged plant, with an interval of
+//! ±0.002 % on a noise-free current). A `τ_e` at an end of its range is flagged
+//! `at_bound`; an L and R the RL compensation refuses give a robot file with
+//! `mapper.rl_compensation = "off"` and a note.
 //!
 //! # Refusal
 //!
@@ -93,7 +109,7 @@ use serde::Serialize;
 
 use dsa_core::estimator::SyncConfig;
 
-use crate::config::params::KEY;
+use crate::config::params::{RlCompensationMode, KEY};
 use crate::config::scenario::Scenario;
 use crate::error::SimError;
 use crate::io::mcap_in::{read_mcap_file, McapLog};
@@ -706,14 +722,85 @@ fn newey_west(r: &[f64], lags: usize) -> f64 {
     f.max(1.0)
 }
 
+/// Search range of `τ_e = L/R` (s): 0.5 µs to 500 µs.
+const TAU_E_RANGE: (f64, f64) = (5e-7, 5e-4);
+
+/// Whether `τ_e` sits at an end of [`TAU_E_RANGE`] (within 1 % in log).
+fn tau_at_bound(tau: f64) -> bool {
+    let (lo, hi) = TAU_E_RANGE;
+    (tau / lo).ln() < 0.01 || (hi / tau).ln() < 0.01
+}
+
+/// Variances (SI) of the electrical estimates.
+#[derive(Clone, Copy, Debug)]
+struct ElectricalCi {
+    /// var R (Ω²); 0 when R is given.
+    var_r: f64,
+    /// var τ_e (s²).
+    var_tau: f64,
+    /// var L (H²).
+    var_l: f64,
+}
+
+impl Default for ElectricalCi {
+    fn default() -> Self {
+        ElectricalCi {
+            var_r: 0.0,
+            var_tau: f64::NAN,
+            var_l: f64::NAN,
+        }
+    }
+}
+
+/// Blocks of the delete-a-block jackknife of the electrical estimates.
+const JACKKNIFE_BLOCKS: usize = 10;
+
+/// Delete-a-block jackknife variances of the estimates `est(rows)` over `n` rows cut into
+/// [`JACKKNIFE_BLOCKS`] contiguous blocks: `(B−1)/B Σ_b (x_(−b) − x̄)²` for each of the
+/// three estimates; NaN (then ignored by `max`) for fewer than 2 rows per block.
+fn jackknife(n: usize, est: impl Fn(&[usize]) -> [f64; 3]) -> [f64; 3] {
+    let b = JACKKNIFE_BLOCKS;
+    if n < 2 * b {
+        return [f64::NAN; 3];
+    }
+    let reps: Vec<[f64; 3]> = (0..b)
+        .map(|j| {
+            let (lo, hi) = (j * n / b, (j + 1) * n / b);
+            let rows: Vec<usize> = (0..n).filter(|i| !(lo..hi).contains(i)).collect();
+            est(&rows)
+        })
+        .collect();
+    let mut var = [0.0; 3];
+    for (q, v) in var.iter_mut().enumerate() {
+        let mean = reps.iter().map(|r| r[q]).sum::<f64>() / b as f64;
+        *v = (b - 1) as f64 / b as f64 * reps.iter().map(|r| (r[q] - mean).powi(2)).sum::<f64>();
+    }
+    var
+}
+
+/// `σ² (JᵀJ)⁻¹` for the Jacobian `jac` of a least-squares fit at its optimum with
+/// residuals `e`: `σ²` the residual variance over `n − p` degrees of freedom, inflated by
+/// the Newey–West factor over `lags` ([`newey_west`]); NaN if `JᵀJ` is singular.
+fn joint_covariance(jac: &DMatrix<f64>, e: &[f64], lags: usize) -> DMatrix<f64> {
+    let (n, p) = jac.shape();
+    let sse: f64 = e.iter().map(|x| x * x).sum();
+    let sigma2 = sse / n.saturating_sub(p).max(1) as f64 * newey_west(e, lags);
+    (jac.transpose() * jac)
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(p, p, f64::NAN))
+        * sigma2
+}
+
 /// Column names of the mechanical regression.
 const COLS: usize = 7;
 
 struct Mech {
     /// Filtered regressors (rows: interior grid points).
     a: DMatrix<f64>,
-    /// Per-period ω at the midpoints (rad/s or V) and its emf (V).
-    emf: Vec<f64>,
+    /// The back-EMF (V) at the middle of each period's ON pulse, `(k + |d|/2) T` (the
+    /// period's middle for the ideal textbook average): where the electrical equation
+    /// of the period is evaluated, as the winding carries its current then.
+    emf_pulse: Vec<f64>,
     /// Kernel weights for the torque: `rows × periods` applied lazily.
     rows: Vec<usize>,
     hw: usize,
@@ -784,7 +871,22 @@ fn build_mech(bl: &BoardLog, ke: f64, wc: f64, w: f64) -> Mech {
             }
         }
     }
-    Mech { a, emf, rows, hw }
+    let emf_pulse: Vec<f64> = (0..n)
+        .map(|k| {
+            let c = if bl.pulse_timing {
+                k as f64 + 0.5 * bl.duty[k].abs().min(1.0)
+            } else {
+                k as f64 + 0.5
+            };
+            interp(&bl.vt, &bl.vv, bl.t0 + c * t)
+        })
+        .collect();
+    Mech {
+        a,
+        emf_pulse,
+        rows,
+        hw,
+    }
 }
 
 /// Filters a per-period torque with the kernel at the regression rows.
@@ -943,7 +1045,7 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
     };
     let torque_of = |tau_e: f64, r: f64| -> Vec<f64> {
         (0..n)
-            .map(|k| ke * rl_period_volts(bl.duty[k], mech.emf[k], vs, vf, tau_e, t) / r)
+            .map(|k| ke * rl_period_volts(bl.duty[k], mech.emf_pulse[k], vs, vf, tau_e, t) / r)
             .collect()
     };
     let resid_norm = |y: &DVector<f64>| -> f64 {
@@ -952,17 +1054,24 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
             Err(_) => f64::INFINITY,
         }
     };
+    // 95 % half widths of R (Ω) and τ_e = L/R (s), and their covariance, from the
+    // electrical side's own residuals ([`electrical_intervals`]).
+    let mut elec = ElectricalCi::default();
     let (y, r_est, tau_e) = match (mode, &bl.current) {
         ("current topic", Some(cur)) => {
             // Electrical: ī_k = θ g_k(τ_e), θ = 1/R.
             let driven: Vec<usize> = (0..n).filter(|&k| bl.duty[k] != 0.0).collect();
-            let fit = |tau_e: f64| -> (f64, f64, f64) {
-                let g: Vec<f64> = driven
+            // θ over the periods `rows` (indices into `driven`) at `tau_e`: (θ, SSE, Σī²).
+            let fit_on = |rows: &[usize], tau_e: f64| -> (f64, f64, f64) {
+                let g: Vec<f64> = rows
                     .iter()
-                    .map(|&k| rl_period_volts(bl.duty[k], mech.emf[k], vs, vf, tau_e, t))
+                    .map(|&i| {
+                        let k = driven[i];
+                        rl_period_volts(bl.duty[k], mech.emf_pulse[k], vs, vf, tau_e, t)
+                    })
                     .collect();
                 let a = DMatrix::from_column_slice(g.len(), 1, &g);
-                let yv = DVector::from_iterator(driven.len(), driven.iter().map(|&k| cur[k]));
+                let yv = DVector::from_iterator(rows.len(), rows.iter().map(|&i| cur[driven[i]]));
                 match bounded_lsq(&a, &yv, &[1e-4], &[100.0]) {
                     Ok((th, _, _)) => {
                         let r = (&a * th[0] - &yv).norm_squared();
@@ -971,8 +1080,47 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
                     Err(_) => (f64::NAN, f64::INFINITY, 1.0),
                 }
             };
-            let tau_e = golden_log(5e-7, 5e-4, |x| fit(x).1);
+            let all: Vec<usize> = (0..driven.len()).collect();
+            let fit = |tau_e: f64| fit_on(&all, tau_e);
+            let tau_e = golden_log(TAU_E_RANGE.0, TAU_E_RANGE.1, |x| fit(x).1);
             let (inv_r, res, tot) = fit(tau_e);
+            // Joint (θ, τ_e) covariance of the electrical fit: J = [g, θ ∂g/∂τ_e].
+            let g_of = |tau: f64| -> Vec<f64> {
+                driven
+                    .iter()
+                    .map(|&k| rl_period_volts(bl.duty[k], mech.emf_pulse[k], vs, vf, tau, t))
+                    .collect()
+            };
+            let h = 1e-3 * tau_e;
+            let (g0, gp, gm) = (g_of(tau_e), g_of(tau_e + h), g_of(tau_e - h));
+            let m = driven.len();
+            let mut jac = DMatrix::zeros(m, 2);
+            let mut e = vec![0.0; m];
+            for (i, &k) in driven.iter().enumerate() {
+                jac[(i, 0)] = g0[i];
+                jac[(i, 1)] = inv_r * (gp[i] - gm[i]) / (2.0 * h);
+                e[i] = cur[k] - inv_r * g0[i];
+            }
+            let c = joint_covariance(&jac, &e, 2 * mech.hw);
+            // R = 1/θ: var R = var θ/θ⁴, cov(R, τ_e) = −cov(θ, τ_e)/θ² (delta method);
+            // L = τ_e R: var L = R² var τ_e + τ_e² var R + 2 R τ_e cov(R, τ_e).
+            let r = 1.0 / inv_r;
+            let var_r = c[(0, 0)] / inv_r.powi(4);
+            let cov_r_tau = -c[(0, 1)] / (inv_r * inv_r);
+            let var_l = r * r * c[(1, 1)] + tau_e * tau_e * var_r + 2.0 * r * tau_e * cov_r_tau;
+            // Delete-a-block jackknife over JACKKNIFE_BLOCKS contiguous blocks: the spread
+            // of the estimates along the log also holds the model error that varies with
+            // the excitation, which the residual covariance (noise only) misses.
+            let jk = jackknife(driven.len(), |rows| {
+                let te = golden_log(TAU_E_RANGE.0, TAU_E_RANGE.1, |x| fit_on(rows, x).1);
+                let rb = 1.0 / fit_on(rows, te).0;
+                [rb, te, te * rb]
+            });
+            elec = ElectricalCi {
+                var_r: var_r.max(jk[0]),
+                var_tau: c[(1, 1)].max(jk[1]),
+                var_l: var_l.max(jk[2]),
+            };
             electrical_cond = Some(1.0);
             notes.push(format!(
                 "electrical fit explains {:.4} of the current's power",
@@ -987,14 +1135,29 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
         }
         _ => {
             let r = r_used.unwrap_or(1.0);
-            let tau_e = golden_log(5e-7, 5e-4, |x| {
-                resid_norm(&filter_torque(&bl, &mech, &torque_of(x, r), w))
+            let y_of = |tau: f64| filter_torque(&bl, &mech, &torque_of(tau, r), w);
+            // The residual relative to the torque's own size (1 − R² up to the mean): τ_e
+            // scales the modelled torque, and the absolute residual would shrink with it
+            // (a long τ_e, a weak drive, every parameter scaled down: the minimum at the
+            // end of the range on a noisy log).
+            let tau_e = golden_log(TAU_E_RANGE.0, TAU_E_RANGE.1, |x| {
+                let y = y_of(x);
+                resid_norm(&y) / y.norm_squared().max(1e-300)
             });
-            (
-                filter_torque(&bl, &mech, &torque_of(tau_e, r), w),
-                r_used.filter(|_| physical),
-                Some(tau_e),
-            )
+            let y = y_of(tau_e);
+            // Joint covariance of the mechanical parameters and τ_e: J = [A, −∂y/∂τ_e]
+            // (the residual is A θ − y(τ_e)); τ_e's marginal variance.
+            if let Ok((th, _, _)) = bounded_lsq(&mech.a, &y, &lo, &hi) {
+                let h = 1e-3 * tau_e;
+                let dy = (y_of(tau_e + h) - y_of(tau_e - h)) / (2.0 * h);
+                let mut jac = mech.a.clone().insert_column(COLS, 0.0);
+                jac.column_mut(COLS).copy_from(&(-dy));
+                let e = &mech.a * DVector::from_vec(th) - &y;
+                let c = joint_covariance(&jac, e.as_slice(), 2 * mech.hw);
+                elec.var_tau = c[(COLS, COLS)];
+                elec.var_l = r * r * elec.var_tau;
+            }
+            (y, r_used.filter(|_| physical), Some(tau_e))
         }
     };
     let (theta, status, at_bound) = bounded_lsq(&mech.a, &y, &lo, &hi)?;
@@ -1053,7 +1216,7 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
             name: KEY.motor.resistance_ohm.into(),
             unit: "Ω".into(),
             value: r,
-            ci95: 0.0,
+            ci95: 1.96 * elec.var_r.max(0.0).sqrt(),
             at_bound: false,
         });
         if let Some(te) = tau_e {
@@ -1061,8 +1224,8 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
                 name: KEY.motor.inductance_uh.into(),
                 unit: "µH".into(),
                 value: te * r * 1e6,
-                ci95: f64::NAN,
-                at_bound: false,
+                ci95: 1.96 * elec.var_l.max(0.0).sqrt() * 1e6,
+                at_bound: tau_at_bound(te),
             });
         }
         params.push(Estimate {
@@ -1075,6 +1238,14 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
         if mode == "resistance given" {
             notes.push("R given, not estimated (ci95 0)".into());
         }
+        if tau_e.is_some_and(tau_at_bound) {
+            notes.push(format!(
+                "L/R is at the end of its search range [{} µs, {} µs]: the inductance is not \
+                 identifiable from this log",
+                TAU_E_RANGE.0 * 1e6,
+                TAU_E_RANGE.1 * 1e6
+            ));
+        }
         notes.push(
             "K_e given (calibration), not estimated: without a speed reference it is not identifiable"
                 .into(),
@@ -1083,7 +1254,24 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
             "the total inertia is identified; the wing/motor split is not (robot file: motor.inertia_g_mm2 kept, wing.inertia_g_mm2 = total − motor)"
                 .into(),
         );
-        robot = Some(robot_scenario(&params, ke, vs, t)?);
+        robot = Some(
+            match robot_scenario(&params, ke, vs, t, RlCompensationMode::On) {
+                Ok(s) => s,
+                Err(e) => {
+                    // The identified L/R can fail the compensation's rule (the current must
+                    // decay within the coast): the robot file then runs the uncompensated
+                    // mapper, and says so.
+                    let Ok(s) = robot_scenario(&params, ke, vs, t, RlCompensationMode::Off) else {
+                        return Err(e);
+                    };
+                    notes.push(format!(
+                    "the robot file sets mapper.rl_compensation = \"off\": with the identified \
+                     L and R the compensation is refused ({e})"
+                ));
+                    s
+                }
+            },
+        );
     } else {
         let names = [
             ("I·R/Ke²", "kg·m²·Ω/(V·s)²"),
@@ -1106,8 +1294,8 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
                 name: "τe = L/R".into(),
                 unit: "µs".into(),
                 value: te * 1e6,
-                ci95: f64::NAN,
-                at_bound: false,
+                ci95: 1.96 * elec.var_tau.max(0.0).sqrt() * 1e6,
+                at_bound: tau_at_bound(te),
             });
         }
         notes.push(
@@ -1137,7 +1325,13 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
 }
 
 /// The robot scenario: the defaults with the identified parameters.
-fn robot_scenario(p: &[Estimate], ke: f64, vs: f64, period: f64) -> Result<Scenario, SimError> {
+fn robot_scenario(
+    p: &[Estimate],
+    ke: f64,
+    vs: f64,
+    period: f64,
+    rl: RlCompensationMode,
+) -> Result<Scenario, SimError> {
     let get = |name: &str| p.iter().find(|e| e.name == name).map(|e| e.value);
     let mut s = Scenario::defaults();
     let motor_inertia = s.params().motor.inertia_g_mm2;
@@ -1165,6 +1359,7 @@ fn robot_scenario(p: &[Estimate], ke: f64, vs: f64, period: f64) -> Result<Scena
         q.calibration.ke_v_s_per_rad = ke;
         q.bridge.supply_v = vs;
         q.control.pwm_hz = 1.0 / period;
+        q.mapper.rl_compensation = rl;
     })?;
     Ok(s)
 }
@@ -1199,6 +1394,35 @@ mod tests {
             b += kernel(s, w) * t * om * (om * (0.1 - s)).cos();
         }
         assert!((a - b).abs() < 1e-5 * b.abs(), "{a} vs {b}");
+    }
+
+    // The delete-a-block jackknife of a mean is the variance of the mean from the block
+    // means, Σ_b (m_b − m̄)² / (B (B − 1)) (equal blocks; the classical identity).
+    #[test]
+    fn jackknife_of_the_mean_is_the_block_means_variance() {
+        let x: Vec<f64> = (0..1000).map(|i| ((i * 37) % 101) as f64 * 0.01).collect();
+        let mean = |rows: &[usize]| rows.iter().map(|&i| x[i]).sum::<f64>() / rows.len() as f64;
+        let jk = jackknife(x.len(), |rows| [mean(rows), 0.0, 0.0]);
+        let b = JACKKNIFE_BLOCKS;
+        let m: Vec<f64> = (0..b)
+            .map(|j| mean(&(j * 100..(j + 1) * 100).collect::<Vec<_>>()))
+            .collect();
+        let mbar = m.iter().sum::<f64>() / b as f64;
+        let want = m.iter().map(|v| (v - mbar).powi(2)).sum::<f64>() / (b * (b - 1)) as f64;
+        assert!(
+            (jk[0] - want).abs() <= 1e-12 * want.max(1e-300),
+            "{} vs {want}",
+            jk[0]
+        );
+        assert_eq!(jk[1], 0.0);
+        assert!(jackknife(5, |_| [1.0; 3])[0].is_nan());
+    }
+
+    // τ_e at the ends of its search range is flagged, inside it is not.
+    #[test]
+    fn tau_at_the_range_ends_is_at_bound() {
+        assert!(tau_at_bound(TAU_E_RANGE.0) && tau_at_bound(TAU_E_RANGE.1 * 0.995));
+        assert!(!tau_at_bound(22e-6) && !tau_at_bound(TAU_E_RANGE.1 * 0.9));
     }
 
     // A sine's spectrum is one line; two incommensurate sines are not.
