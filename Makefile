@@ -73,7 +73,7 @@ long: fuzz-build
 	        -print_final_stats=1 2>&1 | grep -E '^(stat::number_of_executed_units|stat::average_exec_per_sec)|ERROR|panicked|SUMMARY|Done' ; \
 	      exit $${PIPESTATUS[0]} ) || exit 1; \
 	done
-	HYPOTHESIS_PROFILE=long bash python/ci.sh python/tests/test_hypothesis.py
+	HYPOTHESIS_PROFILE=long bash python/ci.sh python/tests/test_hypothesis.py python/tests/test_hypothesis_identify.py
 
 test: fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test fuzz-smoke
 	@echo "make test: all checks passed"

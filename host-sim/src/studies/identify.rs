@@ -81,7 +81,7 @@
 //!
 //! R and L (current topic): the larger of the electrical fit's residual covariance (the
 //! joint Jacobian `[g, θ ∂g/∂τ_e]`, Newey–West inflated; `R = 1/θ`, `L = τ_e R` by the
-//! delta method) and a delete-a-block jackknife over [`JACKKNIFE_BLOCKS`] contiguous
+//! delta method) and a delete-a-block jackknife over 10 contiguous
 //! blocks. L with R given: `τ_e`'s marginal variance in the joint covariance of the
 //! mechanical parameters and `τ_e` (Jacobian `[A, −∂y/∂τ_e]`). Neither holds a constant
 //! model error (docs/identify.md: R +0.005 % on the averaged plant, with an interval of
