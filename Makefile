@@ -64,7 +64,8 @@ fuzz-smoke: fuzz-build
 	done
 
 # The long runs: >= 10^7 inputs per target, one after another (docs/reliability.md has the
-# figures measured on this machine). Not part of `make test`.
+# figures measured on this machine), the long hypothesis profile, and the paper-unknowns
+# fit. Not part of `make test`.
 long: fuzz-build
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p fuzz/corpus/$$t; \
@@ -74,6 +75,10 @@ long: fuzz-build
 	      exit $${PIPESTATUS[0]} ) || exit 1; \
 	done
 	HYPOTHESIS_PROFILE=long bash python/ci.sh python/tests/test_hypothesis.py python/tests/test_hypothesis_identify.py
+	# The paper's unknowns fitted to its numbers (docs/paper-comparison.md, "Fitting the
+	# unknowns"): ≈ 400 objective evaluations, 1–2 min.
+	mkdir -p out
+	$(CARGO) run --release -p dsa-sim --example fit_unknowns -- --max-evals 400 --out out/unknowns_fit.json
 
 test: fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test fuzz-smoke
 	@echo "make test: all checks passed"

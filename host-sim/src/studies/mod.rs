@@ -16,6 +16,8 @@
 //!   Clarabel), the robot as a scenario file.
 //! - [`tune`]: μ and r3 for a target frequency and amplitude (linear analysis bounds the
 //!   region, the simulator refines).
+//! - [`unknowns`]: the paper's unknowns (κ, inertia split, losses, L) fitted to its
+//!   reported numbers (weighted least squares over simulator runs, Nelder–Mead; `make long`).
 
 pub mod calibrate;
 pub mod collision;
@@ -28,3 +30,4 @@ pub mod stability;
 pub mod sweep;
 pub mod trackway;
 pub mod tune;
+pub mod unknowns;
