@@ -462,9 +462,11 @@ mod tests {
     fn free_coordinates_round_trip_inside_the_bounds() {
         let (u, total) = Unknowns::of(&Scenario::defaults());
         assert!((total - 1141.0).abs() < 1e-9);
+        // Exact up to the clamp of a value at its bound (Coulomb friction 0) to 1e-6 of
+        // the range.
         let back = Unknowns::from_free(u.to_free()).to_array();
-        for (a, b) in back.iter().zip(u.to_array()) {
-            assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-3), "{a} vs {b}");
+        for ((a, b), (lo, hi)) in back.iter().zip(u.to_array()).zip(BOUNDS) {
+            assert!((a - b).abs() <= 2e-6 * (hi - lo) + 1e-9 * b.abs(), "{a} vs {b}");
         }
         let far = Unknowns::from_free([40.0, -40.0, 40.0, -40.0, 40.0, -40.0]).to_array();
         for (x, (lo, hi)) in far.iter().zip(BOUNDS) {
