@@ -466,7 +466,10 @@ mod tests {
         // the range.
         let back = Unknowns::from_free(u.to_free()).to_array();
         for ((a, b), (lo, hi)) in back.iter().zip(u.to_array()).zip(BOUNDS) {
-            assert!((a - b).abs() <= 2e-6 * (hi - lo) + 1e-9 * b.abs(), "{a} vs {b}");
+            assert!(
+                (a - b).abs() <= 2e-6 * (hi - lo) + 1e-9 * b.abs(),
+                "{a} vs {b}"
+            );
         }
         let far = Unknowns::from_free([40.0, -40.0, 40.0, -40.0, 40.0, -40.0]).to_array();
         for (x, (lo, hi)) in far.iter().zip(BOUNDS) {
