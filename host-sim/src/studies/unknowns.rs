@@ -24,7 +24,7 @@
 //! | nominal frequency | 22 Hz (Fig. 3, text) | 0.5 Hz | the nominal run (μ 125, r3 60) |
 //! | nominal half amplitude | 68° | 2° | same |
 //! | wing-attached resonance | 15.5 Hz (Fig. S3) | 0.3 Hz | peak of the sync drive's amplitude at duty 0.2 (`scenarios/synchronous_resonance.toml`), golden section over 12–19 Hz |
-//! | Fig. 4C force ratio, φ* = 22.5° | > 3 (one-sided) | 0.5 | sync/dSA mean collision force (`scenarios/fig4_collision_neutral.toml`, the paper's bar heights are the mean force) |
+//! | Fig. 4C force ratio, φ* = 22.5° | > 3 (one-sided) | 0.5 | sync/dSA time-mean FIR-filtered collision force (`scenarios/fig4_collision_neutral.toml`; the paper's Fig. 4 caption: "averaged collision force … at steady state") |
 //! | Fig. 6C quarter cut, dSA frequency rise | +9 % | 2 % | `damage` study (`scenarios/fig6_damage_intact.toml`) |
 //! | Fig. 6D quarter cut, dSA amplitude change | −5 % | 3 % | same |
 //! | Fig. 6C half cut, dSA frequency rise | +12.6 % | 3 % | same |
