@@ -17,6 +17,7 @@
 #      (`make pil` / firmware/pil.sh runs the long ones);
 #   5. the two-wing PIL: paper Fig. 5D-F's pair scenario with both wings on the board, two
 #      host plants and the crossed strings, bit-identical to host-sim's pair loop.
+#   6. identify from the board's telemetry of a 2 s PIL run with the chirp drive.
 # Exits non-zero on any failure. Cache: firmware/target (or $CARGO_TARGET_DIR).
 set -euo pipefail
 # shellcheck source=common.sh
@@ -145,6 +146,8 @@ say "PIL: host-sim's switching plant around the firmware in QEMU, 1000 periods (
 fw_pil --fidelity switching --duration-s 0.5 --rl-compensation on
 say "PIL: the same with RL compensation off (sent to the board as a SetRlCompensation frame)"
 fw_pil --fidelity switching --duration-s 0.5 --rl-compensation off
+
+# --- 5. processor-in-the-loop, both wings --------------------------------------------
 say "PIL, both wings: paper Fig. 5D-F (scenarios/fig5_coupled_wings.toml: crossed strings, sync drive 60 deg apart, dSA from 0.5 s), 3000 periods per wing, against host-sim's pair loop"
 mkdir -p "$TGT/pil-pair"
 fw_pil_pair | tee "$TGT/pil-pair/ci.log"
@@ -154,5 +157,54 @@ if [ -z "${PB:-}" ] || [ "$PL" -gt 1500 ] || [ "$PR" -gt 1500 ]; then
     exit 1
 fi
 say "instructions per control tick, two-wing PIL: left $PL, right $PR, both wings $PB per period (170 MHz, 500 us period: 85 000 cycles)"
-say "checks: host tests, STM32G431 build and size (and its defmt build), QEMU bit-exact replay and telemetry (recorded and synthetic), telemetry-to-mcap, PIL (one wing and both wings)"
+
+# --- 6. identify from the board's telemetry of a PIL chirp run (issue 12) ------------
+# The firmware runs the chirp synchronous drive (SetSyncBand, telemetry revision 1.2) in
+# QEMU around host-sim's switching plant (default robot with 0.3 N·mm gearbox Coulomb
+# friction, as host-sim/tests/identify.rs); its telemetry.bin goes through
+# telemetry-to-mcap; identify reads only those board topics (terminals, duty every second
+# period, supply). With Ke and R given: I and k within 2 % of the lumped values, b, Γ, τc
+# within 10 % (the issue's tolerances); without them only the groups, I·R/Ke² and k·R/Ke²
+# within 2 %. The truth is the default robot's keys (`dsa-sim keys --json`).
+say "PIL chirp run (sync.waveform = chirp over SetSyncBand) → telemetry-to-mcap → identify"
+ID="$TGT/pil-identify"
+COULOMB_N_MM=0.3
+mkdir -p "$ID"
+timeout 600 "$PIL" pil --kernel "$QEMU_ELF" --dir "$ID" --fidelity switching \
+    --rl-compensation on --set sim.mode=sync --set sync.waveform=chirp \
+    --set sync.amplitude=0.3 --set sync.chirp_duration_s=2 \
+    --set motor.coulomb_n_mm="$COULOMB_N_MM" --duration-s 2 --set sim.analysis_window_s=2 |
+    tail -1
+"$SIM" telemetry-to-mcap "$ID/telemetry.bin" --out "$ID/telemetry.mcap" --pwm-hz 2000 \
+    --json >"$ID/telemetry-summary.json"
+"$SIM" keys --json >"$ID/keys.json"
+KE="$(jq '.[] | select(.key == "motor.ke_v_s_per_rad") | .default' "$ID/keys.json")"
+R_OHM="$(jq '.[] | select(.key == "motor.resistance_ohm") | .default' "$ID/keys.json")"
+"$SIM" identify "$ID/telemetry.mcap" --ke-v-s-per-rad "$KE" --resistance-ohm "$R_OHM" \
+    --json >"$ID/identify.json"
+"$SIM" identify "$ID/telemetry.mcap" --json >"$ID/groups.json"
+CHECKED="$(jq -n -r --slurpfile k "$ID/keys.json" --slurpfile id "$ID/identify.json" \
+    --slurpfile g "$ID/groups.json" --argjson tc "$COULOMB_N_MM" '
+    def key(n): ($k[0][] | select(.key == n) | .default);
+    def est(d; n): (d.parameters[] | select(.name == n) | .value);
+    def rel(got; want): ((got - want) / want);
+    (key("wing.inertia_g_mm2") + key("motor.inertia_g_mm2")) as $i
+    | key("motor.resistance_ohm") as $r | key("motor.ke_v_s_per_rad") as $ke
+    | [["I", rel(est($id[0]; "inertia_total_g_mm2"); $i), 0.02],
+       ["k", rel(est($id[0]; "wing.stiffness_n_mm_per_rad"); key("wing.stiffness_n_mm_per_rad")), 0.02],
+       ["b", rel(est($id[0]; "motor.viscous_n_mm_s_per_rad"); key("motor.viscous_n_mm_s_per_rad")), 0.10],
+       ["Γ", rel(est($id[0]; "wing.drag_n_mm_s2_per_rad2"); key("wing.drag_n_mm_s2_per_rad2")), 0.10],
+       ["τc", rel(est($id[0]; "motor.coulomb_n_mm"); $tc), 0.10],
+       ["I·R/Ke²", rel(est($g[0]; "I·R/Ke²"); $i * 1e-9 * $r / ($ke * $ke)), 0.02],
+       ["k·R/Ke²", rel(est($g[0]; "k·R/Ke²"); key("wing.stiffness_n_mm_per_rad") * 1e-3 * $r / ($ke * $ke)), 0.02]]
+    | (map("\(.[0]) \(.[1] * 10000 | round / 100)%") | join(", ")) + " "
+      + (if all(.[]; (.[1] | fabs) < .[2]) and ($id[0].physical) and ($g[0].physical | not)
+         then "PASS" else "FAIL" end)')"
+say "identify from the PIL telemetry (Ke, R given; then groups only): $CHECKED"
+case "$CHECKED" in *PASS) ;; *)
+    say "FAIL: identify from the PIL telemetry is outside 2 % (I, k, groups) / 10 % (b, Γ, τc)"
+    exit 1 ;;
+esac
+
+say "checks: host tests, STM32G431 build and size (and its defmt build), QEMU bit-exact replay and telemetry (recorded and synthetic), telemetry-to-mcap, PIL (one wing and both wings), identify from PIL telemetry"
 echo "firmware: 5 passed, 0 failed"

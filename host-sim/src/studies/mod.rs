@@ -18,6 +18,8 @@
 //!   Clarabel), the robot as a scenario file.
 //! - [`tune`]: μ and r3 for a target frequency and amplitude (linear analysis bounds the
 //!   region, the simulator refines).
+//! - [`unknowns`]: the paper's unknowns (κ, inertia split, losses, L) fitted to its
+//!   reported numbers (weighted least squares over simulator runs, Nelder–Mead; `make long`).
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -35,6 +37,7 @@ pub mod stability;
 pub mod sweep;
 pub mod trackway;
 pub mod tune;
+pub mod unknowns;
 
 /// A study's progress hook: `hook(done, total)` after each of the study's `total` runs
 /// finishes (`done` counts them, 1 to `total`; the runs may finish on any thread of the

@@ -25,7 +25,7 @@ use dsa_core::controller::{ControllerConfig, Fault, Mode, TickInput, TickOutput}
 use dsa_core::estimator::TerminalSample;
 use dsa_firmware::control::boot_wing;
 use dsa_firmware::control::commands::{self, CommandLog, Outcome};
-use dsa_firmware::control::wing::{rl_params, telemetry_mode};
+use dsa_firmware::control::wing::{rl_params, telemetry_mode, telemetry_shape};
 use dsa_firmware::pil::{self, PairReply, Ready, Reply, Setup};
 use dsa_sim::plant::coupling::Side;
 use dsa_sim::studies::pair::PairController;
@@ -63,7 +63,7 @@ pub fn setup_commands(want: &ControllerConfig, mode: Mode) -> Result<Vec<u8>, St
 
 /// One wing's setup commands in their fixed order (see [`setup_commands`]); `None` where
 /// a wing has no command (RL compensation off: nothing after the duty limit).
-fn wing_setup(want: &ControllerConfig, mode: Mode) -> [Option<CommandKind>; 6] {
+fn wing_setup(want: &ControllerConfig, mode: Mode) -> [Option<CommandKind>; 7] {
     let rl = want.mapper().rl_compensation.map(|c| rl_params(&c));
     [
         Some(CommandKind::SetDsa {
@@ -80,6 +80,13 @@ fn wing_setup(want: &ControllerConfig, mode: Mode) -> [Option<CommandKind>; 6] {
             amplitude: want.sync().amplitude,
             frequency_hz: want.sync().frequency_hz,
             phase_rad: want.sync().phase_rad,
+        }),
+        Some(CommandKind::SetSyncBand {
+            shape: telemetry_shape(want.sync().waveform),
+            band_start_hz: want.sync().band_start_hz,
+            band_end_hz: want.sync().band_end_hz,
+            chirp_duration_s: want.sync().chirp_duration_s,
+            tones: want.sync().tones,
         }),
         Some(CommandKind::SetMode {
             mode: telemetry_mode(mode),
@@ -166,7 +173,7 @@ pub fn setup_commands_pair(
             return Err(format!(
                 "the scenario's controller ({name} wing) differs from what the firmware can \
                  be set to over telemetry (μ, r3, κ, duty limit, RL compensation, sync \
-                 drive, mode): keep the other controller keys at their defaults.\n  \
+                 drive and waveform, mode): keep the other controller keys at their defaults.\n  \
                  scenario: {:?}\n  firmware: {got:?}",
                 want[i]
             ));
