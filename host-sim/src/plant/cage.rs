@@ -1056,6 +1056,59 @@ mod tests {
         }
     }
 
+    // The default cage seen by a wing of a robot hovering at its centre: a motor shaft
+    // 10 mm off the centre (coupling.half_spacing_mm), the wing's φ = 0 toward a vertex
+    // pole (yaw 0). Plain trig on the vertex positions R(cos θ_k, sin θ_k) − (10, 0) mm,
+    // R = 95/√3 mm: the pole ahead is crossed at φ = 0 at 44.85 mm (mid-span), its two
+    // neighbours at ±atan2(R sin 60°, R cos 60° − 10) = ±69.9° (the end of the ±70° stroke)
+    // at 50.6 mm; turned by 30° (cage.yaw_deg = 30) the two nearest poles are crossed at
+    // ±36.2° and 46.5 mm. Every stroke of a centred robot strikes a pole at mid-span.
+    #[test]
+    fn a_wing_at_the_cage_centre_meets_poles_at_mid_span() {
+        let w = WingFrame {
+            hinge: Point3::new(0.010, 0.0, 0.1),
+            ..flat_frame(Point3::origin())
+        };
+        let r = 0.095 / 3f64.sqrt();
+        for yaw in [0.0f64, 30.0] {
+            let c = Cage::hexagon(
+                0.095,
+                yaw.to_radians(),
+                0.0015,
+                0.3,
+                0.00045,
+                law(0.3),
+                WingYield::Rigid,
+            );
+            let s = c.wing_stops(&w, 0.0, &PoleStops::empty(c.law, c.wing));
+            for (k, p) in c.poles.iter().enumerate() {
+                let (x, y) = (p[0] - 0.010, p[1]);
+                let d = x.hypot(y);
+                let st = s.stops().iter().find(|st| st.pole == k);
+                if d < w.r_tip && y.atan2(x).abs() < 1.3 {
+                    let st = st.expect("in reach");
+                    assert!((st.centre - y.atan2(x)).abs() < 1e-12, "{st:?}");
+                    assert!((st.radius - d).abs() < 1e-12);
+                }
+            }
+            let ahead = s
+                .stops()
+                .iter()
+                .map(|st| st.centre.abs())
+                .fold(f64::INFINITY, f64::min);
+            let expect = if yaw == 0.0 {
+                0.0
+            } else {
+                (r * 0.5).atan2(r * 30f64.to_radians().cos() - 0.010)
+            };
+            assert!((ahead - expect).abs() < 1e-12, "{yaw}: {ahead}");
+        }
+        // The neighbours at yaw 0: ±69.9°, 50.6 mm.
+        let (x, y) = (r * 0.5 - 0.010, r * 60f64.to_radians().sin());
+        assert!((y.atan2(x).to_degrees() - 69.9).abs() < 0.05);
+        assert!((x.hypot(y) - 0.0506).abs() < 5e-5);
+    }
+
     // More poles in reach than the fixed capacity: a ring of 8 poles at 50 mm around the
     // hinge, the wing at φ = 0.1: the 4 kept are the nearest in angle (0°, ±45°, and one of
     // ±90° — ties broken by order — all within 90° + 0.1 rad of φ), each once.
