@@ -11,6 +11,8 @@
 //! dsa-sim pair [SCENARIO.toml] [--set key=value]... [--out pair.mcap] [--json]
 //! dsa-sim inertia-ratio [SCENARIO.toml] --ratios 0.88,1,1.23 [--out fig5gh.csv]
 //! dsa-sim damage [SCENARIO.toml] --cuts 0,0.25,0.5 [--out fig6.csv]
+//! dsa-sim trials [SCENARIO.toml] --mode async|sync --n N [--seed S] [--json]
+//!             [--mcap-dir DIR] [--threads T]
 //! dsa-sim pole-strike [SCENARIO.toml] --azimuth-deg 20 --distances-mm 15,45,70,75
 //!             [--t-on-s 0.5] [--json]
 //! dsa-sim keys [--json]
@@ -94,6 +96,14 @@ enum Cmd {
     /// Paper Fig. 6B,E: the robot on the vertical trackway, lifted by both wings
     /// (`wing.model = "blade_element"`): height over time, climb time, steady height.
     Trackway(TrackwayArgs),
+    /// Paper Fig. 7A–D, Fig. 1F: one free flight of the 6-DoF robot in open air (its
+    /// dampers, both wings with their own controllers and the strings): outcome, climb,
+    /// attitude.
+    Fly(FlyArgs),
+    /// Paper Fig. 7F–H: N flights from randomised releases (paired between the drives by
+    /// the seed), in parallel: success rate with its Wilson 95 % interval, failures by
+    /// cause.
+    Trials(TrialsArgs),
     /// Convert a capture of the firmware's telemetry UART (raw bytes, docs/telemetry.md)
     /// into an MCAP log with the simulator's topics (`/left/...`, `/right/...`).
     TelemetryToMcap(TelemetryToMcapArgs),
@@ -254,6 +264,59 @@ struct TrackwayArgs {
     json: bool,
 }
 
+// `dsa-sim fly`.
+#[derive(Args)]
+struct FlyArgs {
+    #[command(flatten)]
+    s: ScenarioArgs,
+    /// Write the flight as MCAP (`/tf` body pose, `/flight/body`, `/left/...`, `/right/...`).
+    #[arg(long)]
+    mcap: Option<PathBuf>,
+    /// Release position x (mm, world frame, from the cage axis).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    x_mm: f64,
+    /// Release position y (mm).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    y_mm: f64,
+    /// Release yaw (°).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    yaw_deg: f64,
+    /// Release roll (°).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    roll_deg: f64,
+    /// Release pitch (°).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pitch_deg: f64,
+    /// Print one JSON object instead of the human summary.
+    #[arg(long)]
+    json: bool,
+}
+
+// `dsa-sim trials`.
+#[derive(Args)]
+struct TrialsArgs {
+    #[command(flatten)]
+    s: ScenarioArgs,
+    /// Drive of every trial: async (dSA) or sync (same as `--set sim.mode=...`).
+    #[arg(long)]
+    mode: String,
+    /// Number of trials (indices 0 .. N).
+    #[arg(long)]
+    n: u64,
+    /// Print one JSON object (every trial) instead of the human summary.
+    #[arg(long)]
+    json: bool,
+    /// Write each trial's flight as MCAP into this directory (`trial_0000.mcap`, ...).
+    #[arg(long)]
+    mcap_dir: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
 // `dsa-sim inertia-ratio`.
 #[derive(Args)]
 struct InertiaRatioArgs {
@@ -386,6 +449,8 @@ fn main() -> ExitCode {
         Cmd::InertiaRatio(a) => cmd_inertia_ratio(a),
         Cmd::Damage(a) => cmd_damage(a),
         Cmd::Trackway(a) => cmd_trackway(a),
+        Cmd::Fly(a) => cmd_fly(a),
+        Cmd::Trials(a) => cmd_trials(a),
         Cmd::TelemetryToMcap(a) => cmd_telemetry_to_mcap(a),
         Cmd::Identify(a) => cmd_identify(a),
         Cmd::Tune(a) => cmd_tune(a),
@@ -757,6 +822,163 @@ fn cmd_trackway(a: TrackwayArgs) -> CmdResult {
             "obstacle      lowest {z:.1} mm, back at the top {} after removal",
             opt(sm.recovery_time_s, "s")
         );
+    }
+    Ok(())
+}
+
+fn cmd_fly(a: FlyArgs) -> CmdResult {
+    check_out(
+        a.mcap.as_deref(),
+        Partial::Appended,
+        &[a.s.scenario.as_deref()],
+    )?;
+    let sc = a.s.load()?;
+    let release = dsa_sim::studies::flight::Release {
+        x_m: a.x_mm * 1e-3,
+        y_m: a.y_mm * 1e-3,
+        yaw_rad: a.yaw_deg.to_radians(),
+        roll_rad: a.roll_deg.to_radians(),
+        pitch_rad: a.pitch_deg.to_radians(),
+    };
+    let r = dsa_sim::studies::flight::simulate_flight(
+        &sc,
+        &release,
+        &RunOptions {
+            record: a.mcap.is_some(),
+            progress: None,
+        },
+    )?;
+    if let Some(path) = &a.mcap {
+        dsa_sim::io::mcap_out::write_flight_mcap(&r, path)?;
+    }
+    if a.json {
+        return print_json(&r.summary, SimError::Request);
+    }
+    let sm = &r.summary;
+    let opt =
+        |x: Option<f64>, unit: &str| x.map_or("never".to_string(), |v| format!("{v:.3} {unit}"));
+    outln!(
+        "outcome       {:?} (failure at {}), top reached {}",
+        sm.outcome,
+        opt(sm.failure_time_s, "s"),
+        opt(sm.top_time_s, "s")
+    );
+    outln!(
+        "height        max {:.1} mm, final {:.1} mm, {:.1} mm after 1 s",
+        sm.max_height_mm,
+        sm.final_height_mm,
+        sm.climb_mm_in_1s
+    );
+    outln!(
+        "attitude      max tilt {:.1}°, mean yaw rate {:.1}°/s, max radius {:.1} mm",
+        sm.max_tilt_deg,
+        sm.mean_yaw_rate_deg_per_s,
+        sm.max_radius_mm
+    );
+    outln!(
+        "wings         left {}, {:.1}°, {:.1} mN; right {}, {:.1}°, {:.1} mN; weight {:.1} mN",
+        hz(sm.left.frequency_hz),
+        sm.left.amplitude_deg,
+        sm.left_lift_mn,
+        hz(sm.right.frequency_hz),
+        sm.right.amplitude_deg,
+        sm.right_lift_mn,
+        sm.weight_mn
+    );
+    Ok(())
+}
+
+fn cmd_trials(a: TrialsArgs) -> CmdResult {
+    use dsa_sim::studies::trials::{mcap_name, parse_mode, run_trials, TrialOptions};
+    let mode = parse_mode("--mode", &a.mode)?;
+    dsa_sim::io::limits::check_trials("--n", a.n)?;
+    dsa_sim::io::limits::check_threads("--threads", a.threads)?;
+    let sc = a.s.load()?;
+    if let Some(dir) = &a.mcap_dir {
+        let max = dsa_sim::io::limits::MAX_TRIAL_LOGS;
+        if a.n > max {
+            return Err(SimError::invalid(
+                "--n",
+                a.n,
+                format!("must be at most {max} with --mcap-dir (one log of ≈ 11 MB per trial)"),
+            )
+            .into());
+        }
+        let io = |e: std::io::Error| SimError::Io {
+            path: dir.display().to_string(),
+            source: e,
+        };
+        std::fs::create_dir_all(dir).map_err(io)?;
+        for i in 0..a.n {
+            check_out(
+                Some(&dir.join(mcap_name(i))),
+                Partial::Appended,
+                &[a.s.scenario.as_deref()],
+            )?;
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| SimError::Request(e.to_string()))?;
+    let write = |d: &dsa_sim::studies::trials::TrialDraw,
+                 run: &dsa_sim::studies::flight::FlightRun| {
+        match &a.mcap_dir {
+            Some(dir) => {
+                dsa_sim::io::mcap_out::write_flight_mcap(run, &dir.join(mcap_name(d.index)))
+            }
+            None => Ok(()),
+        }
+    };
+    let pb = bar(a.n, a.quiet || a.json, "flying");
+    let cb = |k: usize| pb.set_position(k as u64);
+    let t0 = std::time::Instant::now();
+    let rep = pool.install(|| {
+        run_trials(
+            &sc,
+            mode,
+            a.n,
+            &TrialOptions {
+                record: a.mcap_dir.is_some(),
+                on_flight: Some(&write),
+                progress: Some(&cb),
+            },
+        )
+    });
+    pb.finish_and_clear();
+    let rep = rep?;
+    let wall = t0.elapsed().as_secs_f64();
+    if a.json {
+        return print_json(&rep, SimError::Request);
+    }
+    let pct = |x: f64| 100.0 * x;
+    outln!(
+        "trials        {} × {} ({}, seed {})",
+        rep.n,
+        rep.mode,
+        rep.scenario,
+        rep.seed
+    );
+    outln!(
+        "success       {}/{} = {:.1} %, Wilson 95 % [{:.1}, {:.1}] %",
+        rep.successes,
+        rep.n,
+        pct(rep.success_rate),
+        pct(rep.wilson95[0]),
+        pct(rep.wilson95[1])
+    );
+    outln!(
+        "failures      tip_over {}, sinking {}, escape {}",
+        rep.failures.tip_over,
+        rep.failures.sinking,
+        rep.failures.escape
+    );
+    outln!(
+        "wall time     {wall:.2} s ({:.3} s per flight)",
+        wall / rep.n as f64
+    );
+    if let Some(dir) = &a.mcap_dir {
+        outln!("logs          {}/trial_*.mcap", dir.display());
     }
     Ok(())
 }

@@ -15,9 +15,11 @@
 
 pub mod adc;
 pub mod blade_element;
+pub mod body;
 pub mod cage;
 pub mod contact;
 pub mod coupling;
+pub mod dampers;
 pub mod fidelity;
 pub mod force_sensor;
 pub mod hold;

@@ -108,6 +108,19 @@ pub enum Load {
         /// The other wing's stroke velocity (rad/s).
         other_omega: f64,
     },
+    /// A wing on the free-flying body ([`crate::studies::flight`]): the cage's poles (none
+    /// in open air) and the crossed strings as in [`Load::Poles`], plus the body's rotation
+    /// about the stroke axis seen from the body frame, `c Ω'` (`c = I_wing + I_m/N` the
+    /// angular momentum per stroke speed of the wing and rotor, `Ω'` the body's angular
+    /// acceleration about the stroke axis), held constant over the step.
+    InFlight {
+        /// This period's pole stops (empty in open air).
+        stops: PoleStops,
+        /// The crossed strings, if coupled.
+        strings: Option<StringsLink>,
+        /// `c Ω'` on the left-hand side (N·m).
+        frame_torque: f64,
+    },
     /// The cage's poles in the swept path (compliant wing, friction; [`crate::plant::cage`]),
     /// optionally with the crossed strings. Each stop's impulses are integrated into
     /// [`MechEnergy::poles`].
@@ -143,6 +156,15 @@ impl Load {
                 obstacle.torque(phi, omega)
                     + strings.torque_on_damped(side, phi, other_phi, omega, other_omega)
             }
+            Load::InFlight {
+                stops,
+                strings,
+                frame_torque,
+            } => {
+                frame_torque
+                    + stops.torque(phi, omega)
+                    + strings.map_or(0.0, |l| l.torque(phi, omega))
+            }
             Load::Poles { stops, strings } => {
                 stops.torque(phi, omega) + strings.map_or(0.0, |l| l.torque(phi, omega))
             }
@@ -155,7 +177,7 @@ impl Load {
     pub fn near_contact(&self, phi: f64, margin: f64) -> bool {
         match *self {
             Load::Obstacle(o) | Load::ObstacleAndStrings { obstacle: o, .. } => o.near(phi, margin),
-            Load::Poles { stops, .. } => stops.near(phi, margin),
+            Load::Poles { stops, .. } | Load::InFlight { stops, .. } => stops.near(phi, margin),
             _ => false,
         }
     }
@@ -380,7 +402,7 @@ impl Mechanics {
                 c += strings.damping * d2;
                 k += strings.stiffness * d2;
             }
-            Load::Poles { stops, strings } => {
+            Load::Poles { stops, strings } | Load::InFlight { stops, strings, .. } => {
                 if near {
                     let (kp, cp) = stops.stiffness_damping_bound();
                     k += kp;
@@ -454,7 +476,7 @@ impl Mechanics {
         let (k3, p3) = f(0.5 * h, s.phi + 0.5 * h * k2[0], s.omega + 0.5 * h * k2[1]);
         let (k4, p4) = f(h, s.phi + h * k3[0], s.omega + h * k3[1]);
         let w = h / 6.0;
-        if let Load::Poles { stops, .. } = &self.load {
+        if let Load::Poles { stops, .. } | Load::InFlight { stops, .. } = &self.load {
             // Each stop's impulses with the method's weights, at the four stage states.
             let x = [
                 (s.phi, s.omega, w),

@@ -10,6 +10,8 @@
 //! - [`inertia_ratio`]: two wings of unequal inertia (Fig. 5G,H).
 //! - [`damage`]: wing damage, dSA against an untuned synchronous drive (Fig. 6C,D).
 //! - [`trackway`]: the robot on the vertical trackway, two wings lifting a body (Fig. 6B,E).
+//! - [`trials`]: Monte Carlo flights in the cage, paired between the drives, with Wilson
+//!   intervals (Fig. 7F–H).
 //! - [`pole_strike`]: one wing striking a cage pole every stroke, rigid against compliant,
 //!   dSA against sync: the lift kept (issue 11, the number behind Fig. 7).
 //! - [`calibrate`](mod@calibrate): the back-EMF → speed calibration run and its monotone
@@ -28,6 +30,7 @@ use crate::error::SimError;
 pub mod calibrate;
 pub mod collision;
 pub mod damage;
+pub mod flight;
 pub mod identify;
 pub mod inertia_beam;
 pub mod inertia_ratio;
@@ -36,6 +39,7 @@ pub mod pole_strike;
 pub mod stability;
 pub mod sweep;
 pub mod trackway;
+pub mod trials;
 pub mod tune;
 pub mod unknowns;
 

@@ -16,6 +16,8 @@ TRACE_FIELDS: list[str]
 MAX_SWEEP_POINTS: int
 #: Largest ``threads=`` a parallel function accepts.
 MAX_THREADS: int
+MAX_TRIALS: int
+TRIAL_OUTCOMES: list[str]
 
 Value = Union[float, int, str, list[float]]
 
@@ -224,3 +226,17 @@ def calibrate(
     min_speed_rad_s: float | None = None,
     wing: str | None = None,
 ) -> tuple[dict[str, Any], str]: ...
+def check_trials(n: int, name: str = "n") -> None: ...
+def check_mode(mode: str) -> None: ...
+def wilson95(k: int, n: int) -> tuple[float, float]: ...
+def trials(
+    scenario: Scenario,
+    mode: str,
+    first: int,
+    count: int,
+    overrides: Mapping[str, Any] | None = None,
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def trial_flight(
+    scenario: Scenario, mode: str, index: int, overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]: ...
