@@ -1,6 +1,6 @@
 """Type stubs of the extension module ``dsa_wing._core`` (src/*.rs)."""
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from os import PathLike
 from typing import Any, Union
 
@@ -183,18 +183,21 @@ def collision_sweep(
     angles_deg: list[float],
     overrides: Mapping[str, Any] | None = None,
     threads: int | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> dict[str, Any]: ...
 def inertia_ratio_sweep(
     scenario: Scenario,
     ratios: list[float],
     overrides: Mapping[str, Any] | None = None,
     threads: int | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> dict[str, Any]: ...
 def damage_sweep(
     scenario: Scenario,
     cuts: list[float],
     overrides: Mapping[str, Any] | None = None,
     threads: int | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> dict[str, Any]: ...
 def telemetry_to_mcap(
     capture: str | PathLike[str], out: str | PathLike[str], *, pwm_hz: float | None = None
@@ -202,6 +205,27 @@ def telemetry_to_mcap(
 def check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> None: ...
 def check_sweep_size(n_mu: int, n_r3: int) -> None: ...
 def check_threads(threads: int | None = None) -> None: ...
+def identify(
+    log: str | PathLike[str],
+    *,
+    ke_v_s_per_rad: float | None = None,
+    resistance_ohm: float | None = None,
+    use_current: bool = True,
+    supply_v: float | None = None,
+    kernel_ms: float | None = None,
+    wing: str | None = None,
+) -> tuple[dict[str, Any], Scenario | None]: ...
+def tune(
+    scenario: Scenario, frequency_hz: float, amplitude_deg: float
+) -> tuple[dict[str, Any], Scenario]: ...
+def calibrate(
+    scenario: Scenario,
+    *,
+    log: str | PathLike[str] | None = None,
+    points: int | None = None,
+    min_speed_rad_s: float | None = None,
+    wing: str | None = None,
+) -> tuple[dict[str, Any], str]: ...
 def check_trials(n: int, name: str = "n") -> None: ...
 def check_mode(mode: str) -> None: ...
 def wilson95(k: int, n: int) -> tuple[float, float]: ...
