@@ -690,15 +690,15 @@ mod tests {
 
     #[test]
     fn equal_wings_give_the_single_wing_setup() {
-        // The single-wing PIL's bytes are the pair setup of two equal wings: six frames
-        // to both wings (SetDsa, RL off, duty limit, RL on, sync, mode).
+        // The single-wing PIL's bytes are the pair setup of two equal wings: seven frames
+        // to both wings (SetDsa, RL off, duty limit, RL on, sync, sync band, mode).
         let s = Scenario::defaults();
         let cfg = s.controller_config().unwrap();
         let one = setup_commands(&cfg, Mode::Async).unwrap();
         let two = setup_commands_pair([&cfg, &cfg], [Mode::Async; 2]).unwrap();
         assert_eq!(one, two);
         let f = frames(&one);
-        assert_eq!(f.len(), 6);
+        assert_eq!(f.len(), 7);
         assert!(f.iter().all(|(m, _)| *m == WingMask::BOTH));
     }
 
@@ -715,8 +715,9 @@ mod tests {
         );
         assert_ne!(lc, rc);
         let bytes = setup_commands_pair([&lc, &rc], [ls.mode(), rs.mode()]).unwrap();
+        // Seven commands, six alike (one frame each) and SetSync apart (two frames).
         let f = frames(&bytes);
-        assert_eq!(f.len(), 7);
+        assert_eq!(f.len(), 8);
         let sync: Vec<_> = f
             .iter()
             .filter(|(_, k)| matches!(k, CommandKind::SetSync { .. }))
