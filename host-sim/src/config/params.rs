@@ -20,7 +20,7 @@
 //! assert_eq!(p.estimator.blanking_us, 20.0);
 //! assert_eq!(Si::of(&p).estimator.blanking, 20.0 * 1e-6);
 //! assert_eq!(KEY.dsa.r3_per_s, "dsa.r3_per_s");
-//! assert_eq!(KEYS.len(), 131);
+//! assert_eq!(KEYS.len(), 136);
 //! ```
 
 use dsa_core::controller::Mode;
@@ -137,6 +137,18 @@ word_enum! {
         /// Geometry: blade-element quasi-steady lift and drag, passive pitch
         /// (`plant::blade_element`).
         BladeElement = "blade_element",
+    }
+}
+
+word_enum! {
+    /// The blade-element wing's pitch hinge (`wing.pitch_model`).
+    PitchModel {
+        /// Quasi-static: the hinge balances the aerodynamic moment at every instant
+        /// (`plant::blade_element::QuasiSteady`).
+        QuasiStatic = "quasi_static",
+        /// Its own second-order dynamics, integrated with the stroke
+        /// (`plant::blade_element::PitchDynamics`).
+        Dynamic = "dynamic",
     }
 }
 
@@ -293,6 +305,14 @@ declare_keys! {
             "blade_element: hinge/connector viscous loss on the stroke, added to motor.viscous (the lumped Γ held it implicitly)";
         hinge_coulomb_n_mm: real f64 = 0.0, real(0.0, 100.0) => hinge_coulomb * MILLI,
             "blade_element: hinge/connector Coulomb loss on the stroke, added to motor.coulomb";
+        pitch_model: choice PitchModel = "quasi_static", choice::<PitchModel>() => pitch_model,
+            "blade_element: passive pitch quasi_static (hinge balance at every instant) or dynamic (pitch inertia, hinge, aero and inertial moments; docs/physics.md §14)";
+        pitch_damping_n_mm_s_per_rad: real f64 = 1.4e-4, real(0.0, 100.0) => pitch_damping * MILLI,
+            "blade_element, dynamic pitch: flexure damping c_h (PET loss factor 0.02 at the 18.6 Hz pitch mode, docs/physics.md §14)";
+        pitch_stop_stiffness_n_mm_per_rad: real f64 = 50.0, real(0.0, 1e5) => pitch_stop_stiffness * MILLI,
+            "blade_element, dynamic pitch: ±θ_max stop contact stiffness (chosen: < 2° penetration at 250 rad/s stroke speed)";
+        pitch_stop_damping_n_mm_s_per_rad: real f64 = 0.06, real(0.0, 1e3) => pitch_stop_damping * MILLI,
+            "blade_element, dynamic pitch: stop contact damping (chosen: damping ratio ≈ 0.5 on the stop)";
     }
     /// The DC motor and gearbox.
     motor: MotorKeys, MotorSi, MotorNames {
@@ -312,6 +332,8 @@ declare_keys! {
             "gearbox viscous friction b (PHYSICS-NOTES §3, assumed)";
         coulomb_n_mm: real f64 = 0.0, real(0.0, 100.0) => coulomb * MILLI,
             "gearbox Coulomb friction (tanh-regularised)";
+        gear_mesh_loss: real f64 = 0.0, real(0.0, 0.9) => gear_mesh_loss,
+            "blade_element: gear mesh friction ε, a Coulomb-like loss ε·|τ_motor| opposing the stroke (1 − ε = mesh efficiency; docs/physics.md §14)";
     }
     /// The H-bridge.
     bridge: BridgeKeys, BridgeSi, BridgeNames {

@@ -24,7 +24,7 @@ use dsa_core::dsa::{MAX_POLE_TIMES_PERIOD, MIN_POLE_TIMES_PERIOD};
 
 use crate::config::keys::{fmt_num, KeySpec, Kind, Value};
 use crate::config::params::RlCompensationMode;
-use crate::config::params::{spec, EstimatorMethod, WingModel, KEY, KEYS};
+use crate::config::params::{spec, EstimatorMethod, PitchModel, WingModel, KEY, KEYS};
 use crate::config::scenario::Scenario;
 use crate::error::SimError;
 use crate::plant::cage::{PoleStop, PoleStops, WingYield};
@@ -67,6 +67,7 @@ pub const RULE_KEYS: &[&[&str]] = &[
     &[KEY.sim.analysis_window_s, KEY.sim.duration_s],
     &[KEY.obstacle.t_on_s, KEY.obstacle.t_off_s],
     &[KEY.catch.t_on_s, KEY.catch.t_off_s],
+    &[KEY.wing.model, KEY.wing.pitch_model, KEY.motor.gear_mesh_loss],
     &[
         KEY.sensor.passband_hz,
         KEY.sensor.stopband_db,
@@ -97,6 +98,10 @@ pub const RULE_KEYS: &[&[&str]] = &[
         KEY.wing.elements,
         KEY.wing.hinge_viscous_n_mm_s_per_rad,
         KEY.wing.hinge_coulomb_n_mm,
+        KEY.wing.pitch_model,
+        KEY.wing.pitch_stop_stiffness_n_mm_per_rad,
+        KEY.wing.pitch_stop_damping_n_mm_s_per_rad,
+        KEY.motor.gear_mesh_loss,
         KEY.cage.layout,
         KEY.cage.contact_stiffness_n_per_mm,
         KEY.cage.contact_damping_n_s_per_m,
@@ -180,6 +185,18 @@ pub fn check(s: &Scenario) -> Result<(), SimError> {
                 MAX_POLE_TIMES_PERIOD,
                 g(lo),
                 g(hi)
+            ),
+        ));
+    }
+
+    if p.wing.model != WingModel::BladeElement
+        && (p.wing.pitch_model == PitchModel::Dynamic || p.motor.gear_mesh_loss > 0.0)
+    {
+        return Err(cross(
+            s,
+            &[KEY.wing.model, KEY.wing.pitch_model, KEY.motor.gear_mesh_loss],
+            format_args!(
+                "wing.pitch_model = \"dynamic\" and motor.gear_mesh_loss > 0 need wing.model = \"blade_element\" (the lumped wing has neither a pitch hinge nor the mesh loss)"
             ),
         ));
     }

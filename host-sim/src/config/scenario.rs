@@ -41,7 +41,7 @@ pub use crate::config::params::Fidelity;
 use crate::config::params::{
     spec, AdcSi, AveragedModel, BridgeSi, CageLayout, CageSi, CageWing, CalibrationForm,
     CalibrationSi, ControlSi, CouplingSi, DsaDiscretization, DsaSi, EstimatorMethod, EstimatorSi,
-    MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params, RlCompensationMode, SensorSi,
+    MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params, PitchModel, RlCompensationMode, SensorSi,
     Si, SimSi, Strings, SyncSi, TrackwaySi, WingModel, WingPlanform, WingSi, KEY, KEYS,
 };
 use crate::config::units::{MICRO, MILLI, NANO};
@@ -55,7 +55,7 @@ use crate::plant::force_sensor::KaiserLowpass;
 use crate::plant::hold::Hold;
 use crate::plant::motor::{BridgeParams, MotorParams};
 use crate::plant::trackway::Trackway;
-use crate::plant::wing::{Aero, MechState, Mechanics};
+use crate::plant::wing::{Aero, MechState, Mechanics, WingExt};
 use crate::plant::{AveragedPlant, PlantModel, SwitchingPlant};
 
 /// A validated set of values for every key: the typed values in key units
@@ -512,8 +512,31 @@ impl Scenario {
             stop_stiffness: si.wing.stop_stiffness,
             stop_damping: si.wing.stop_damping,
             load: crate::plant::wing::Load::Free,
-            aero: Aero::BladeElement(wing.aero()),
+            aero: self.blade_element_aero(&wing),
             hold: None,
+        }
+    }
+
+    /// The blade-element aerodynamics: [`Aero::BladeElement`] at the defaults
+    /// (`wing.pitch_model = quasi_static`, `motor.gear_mesh_loss = 0`, bit-identical to the
+    /// model before those keys), [`Aero::BladeElementExt`] otherwise.
+    fn blade_element_aero(&self, wing: &BladeElementWing) -> Aero {
+        let (p, si) = (&self.params, &self.si);
+        let pitch = (p.wing.pitch_model == PitchModel::Dynamic).then(|| {
+            wing.pitch_dynamics(
+                si.wing.pitch_damping,
+                si.wing.pitch_stop_stiffness,
+                si.wing.pitch_stop_damping,
+            )
+        });
+        if pitch.is_none() && p.motor.gear_mesh_loss == 0.0 {
+            Aero::BladeElement(wing.aero())
+        } else {
+            Aero::BladeElementExt(WingExt {
+                qs: wing.aero(),
+                pitch,
+                gear_mesh: si.motor.gear_mesh_loss,
+            })
         }
     }
 

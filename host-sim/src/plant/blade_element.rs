@@ -426,6 +426,267 @@ impl QuasiSteady {
     }
 }
 
+/// The chordwise integrals the dynamic pitch needs (SI), over the remaining blade elements
+/// (midpoint rule, as [`BladeElementWing::moments`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PitchMoments {
+    /// `∫ c³ dr / 3` (m⁴): the membrane's pitch inertia about the leading edge over `σ`.
+    pub c3_third: f64,
+    /// `∫ r c² dr / 2` (m⁴): the membrane's stroke–pitch product of inertia over `σ`.
+    pub rc2_half: f64,
+    /// `∫ c⁴ dr` (m⁵): rotational added mass and rotational drag.
+    pub c4: f64,
+}
+
+impl BladeElementWing {
+    /// The chordwise integrals of the dynamic pitch ([`PitchMoments`]).
+    #[must_use]
+    pub fn pitch_moments(&self) -> PitchMoments {
+        let n = self.elements.max(1);
+        let dr = self.remaining_length() / n as f64;
+        let mut m = PitchMoments::default();
+        for j in 0..n {
+            let r = self.root_offset + (j as f64 + 0.5) * dr;
+            let x = (r - self.root_offset) / self.length;
+            let c = self.chord * self.planform.chord_ratio(x);
+            m.c3_third += c * c * c / 3.0 * dr;
+            m.rc2_half += r * c * c / 2.0 * dr;
+            m.c4 += c * c * c * c * dr;
+        }
+        m
+    }
+
+    /// The dynamic passive pitch of this wing (`wing.pitch_model = dynamic`): hinge
+    /// damping `c_h`, pitch-stop stiffness and damping (SI).
+    #[must_use]
+    pub fn pitch_dynamics(&self, damping: f64, stop_stiffness: f64, stop_damping: f64) -> PitchDynamics {
+        let m = self.moments();
+        let pm = self.pitch_moments();
+        let rho = self.air_density;
+        PitchDynamics {
+            half_rho_s2: 0.5 * rho * m.s2,
+            half_rho_s3: 0.5 * rho * m.s3,
+            half_rho_h2: 0.5 * rho * m.h2,
+            membrane_pitch_inertia: self.membrane_density * pm.c3_third,
+            added_pitch_inertia: 9.0 * PI / 128.0 * rho * pm.c4,
+            product: self.membrane_density * pm.rc2_half,
+            rotational_drag: rho * drag_coefficient(FRAC_PI_2) / 8.0 * pm.c4,
+            stiffness: self.hinge_stiffness,
+            damping,
+            stop: self.pitch_stop,
+            stop_stiffness,
+            stop_damping,
+        }
+    }
+}
+
+/// The pitch state of a wing with dynamic pitch: `θ = 90° − α`, positive when the trailing
+/// edge lags a positive stroke (the sign of [`QuasiSteady::pitch`]), and `θ'`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PitchState {
+    /// Pitch θ (rad).
+    pub theta: f64,
+    /// Pitch rate θ' (rad/s).
+    pub theta_dot: f64,
+}
+
+/// The flexure hinge as its own degree of freedom (`wing.pitch_model = dynamic`, see
+/// `docs/physics.md` §14). The membrane is a rigid plate hinged at the leading edge; with
+/// the stroke φ it has the kinetic energy
+///
+/// ```text
+/// T = ½ (I_s + I_m sin²θ) φ'² − J cosθ φ' θ' + ½ (I_m + I_a) θ'²
+/// ```
+///
+/// (`I_s` the stroke inertia of [`crate::plant::wing::Mechanics::inertia`], `I_m = σ∫c³/3`
+/// the membrane's pitch inertia about the leading edge, `J = σ∫r c²/2` the stroke–pitch
+/// product, `I_a = (9π/128) ρ ∫c⁴` the rotational added inertia of a flat plate about its
+/// leading edge). Lagrange's equations give
+///
+/// ```text
+/// (I_s + I_m s²) φ'' − J c θ'' = Q_φ − 2 I_m s c φ' θ' − J s θ'²
+/// −J c φ'' + (I_m + I_a) θ'' = Q_θ + I_m s c φ'²
+/// Q_θ = ½ρH₂ C_N(α) x̂_cp(α) |φ'|φ' − k_h θ − c_h θ' − K_rd |θ'|θ' − M_stop
+/// ```
+///
+/// with `s = sin θ`, `c = cos θ`, `α = 90° − |θ|`, `K_rd = ρ C_D(90°) ∫c⁴ / 8` the
+/// rotational drag of the plate turning about its leading edge, and the stroke's drag
+/// torque `½ρS₃C_D(α)|φ'|φ'` and lift `½ρS₂C_L(α)φ'²` at the dynamic `α` (the lift's
+/// sign reversed, continuously through `C_L(90°)`, when the wing is pitched against the
+/// stroke). At a constant stroke speed the steady pitch balances
+/// `k_h θ = ½ρH₂C_N x̂_cp φ'² + I_m sinθ cosθ φ'²`: the quasi-static hinge of
+/// [`QuasiSteady`] without the last (centrifugal) term.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PitchDynamics {
+    /// `½ ρ S₂` (kg·m).
+    pub half_rho_s2: f64,
+    /// `½ ρ S₃` (kg·m²).
+    pub half_rho_s3: f64,
+    /// `½ ρ H₂` (kg·m²): the aerodynamic pitch moment over `C_N x̂_cp φ'²`.
+    pub half_rho_h2: f64,
+    /// Membrane pitch inertia about the leading edge `I_m` (kg·m²).
+    pub membrane_pitch_inertia: f64,
+    /// Rotational added inertia `I_a` (kg·m²).
+    pub added_pitch_inertia: f64,
+    /// Stroke–pitch product of inertia `J` (kg·m²).
+    pub product: f64,
+    /// Rotational drag `K_rd` (N·m·s²/rad²).
+    pub rotational_drag: f64,
+    /// Hinge stiffness `k_h` (N·m/rad).
+    pub stiffness: f64,
+    /// Hinge damping `c_h` (N·m·s/rad).
+    pub damping: f64,
+    /// Pitch stop `θ_max` (rad).
+    pub stop: f64,
+    /// Pitch-stop contact stiffness (N·m/rad).
+    pub stop_stiffness: f64,
+    /// Pitch-stop contact damping (N·m·s/rad).
+    pub stop_damping: f64,
+}
+
+/// What the pitch and the air do at one instant ([`PitchDynamics::forces`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PitchForces {
+    /// Stroke drag torque (N·m, opposing `φ'`).
+    pub drag_torque: f64,
+    /// Lift (N).
+    pub lift: f64,
+    /// Aerodynamic pitch moment of the translational force, `½ρH₂C_N x̂_cp |φ'|φ'` (N·m).
+    pub aero_moment: f64,
+    /// Rotational drag moment `K_rd |θ'|θ'` (N·m, opposing `θ'`).
+    pub rotational_drag: f64,
+    /// Hinge damping moment `c_h θ'` (N·m).
+    pub hinge_damping: f64,
+    /// Pitch-stop spring moment (N·m, restoring).
+    pub stop_spring: f64,
+    /// Pitch-stop damping moment (N·m, only in contact).
+    pub stop_damping: f64,
+}
+
+impl PitchDynamics {
+    /// Forces at stroke speed `omega` and pitch state `p`.
+    #[inline]
+    #[must_use]
+    pub fn forces(&self, omega: f64, p: PitchState) -> PitchForces {
+        let mag = p.theta.abs().min(FRAC_PI_2);
+        let alpha = FRAC_PI_2 - mag;
+        let w2 = omega * omega;
+        let cl = lift_coefficient(alpha);
+        let cl = if p.theta * omega >= 0.0 {
+            cl
+        } else {
+            2.0 * lift_coefficient(FRAC_PI_2) - cl
+        };
+        let over = p.theta.abs() - self.stop;
+        let (stop_spring, stop_damping) = if over > 0.0 {
+            (
+                self.stop_stiffness * over * p.theta.signum(),
+                self.stop_damping * p.theta_dot,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        PitchForces {
+            drag_torque: self.half_rho_s3 * drag_coefficient(alpha) * omega.abs() * omega,
+            lift: self.half_rho_s2 * cl * w2,
+            aero_moment: self.half_rho_h2
+                * normal_coefficient(alpha)
+                * centre_of_pressure(alpha)
+                * omega.abs()
+                * omega,
+            rotational_drag: self.rotational_drag * p.theta_dot.abs() * p.theta_dot,
+            hinge_damping: self.damping * p.theta_dot,
+            stop_spring,
+            stop_damping,
+        }
+    }
+
+    /// Total pitch inertia `I_m + I_a` (kg·m²).
+    #[must_use]
+    pub fn pitch_inertia(&self) -> f64 {
+        self.membrane_pitch_inertia + self.added_pitch_inertia
+    }
+
+    /// Kinetic energy of the pitch and its coupling to the stroke, and the hinge and stop
+    /// potential, on top of the stroke's `½ I_s φ'²` (J).
+    #[must_use]
+    pub fn stored_energy(&self, omega: f64, p: PitchState) -> f64 {
+        let (s, c) = p.theta.sin_cos();
+        let over = (p.theta.abs() - self.stop).max(0.0);
+        0.5 * self.membrane_pitch_inertia * s * s * omega * omega
+            - self.product * c * omega * p.theta_dot
+            + 0.5 * self.pitch_inertia() * p.theta_dot * p.theta_dot
+            + 0.5 * self.stiffness * p.theta * p.theta
+            + 0.5 * self.stop_stiffness * over * over
+    }
+
+    /// `(φ'', θ'')` for the stroke inertia `i_s`, the stroke's generalized force `q_phi`
+    /// (motor minus everything passive on the shaft, drag included) and the pitch forces
+    /// `f` (module doc of [`PitchDynamics`]).
+    #[inline]
+    #[must_use]
+    pub fn accelerations(&self, i_s: f64, q_phi: f64, omega: f64, p: PitchState, f: &PitchForces) -> (f64, f64) {
+        let (s, c) = p.theta.sin_cos();
+        let im = self.membrane_pitch_inertia;
+        let m11 = i_s + im * s * s;
+        let m12 = -self.product * c;
+        let m22 = self.pitch_inertia();
+        let q_theta = f.aero_moment
+            - self.stiffness * p.theta
+            - f.hinge_damping
+            - f.rotational_drag
+            - f.stop_spring
+            - f.stop_damping;
+        let r1 = q_phi - 2.0 * im * s * c * omega * p.theta_dot - self.product * s * p.theta_dot * p.theta_dot;
+        let r2 = q_theta + im * s * c * omega * omega;
+        let det = m11 * m22 - m12 * m12;
+        ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
+    }
+
+    /// An upper bound on the pitch mode's eigenvalue magnitude (1/s) at stroke speed
+    /// `omega`, pitch rate `theta_dot`, with the stop's stiffness and damping when `near`
+    /// it; `i_s` the stroke inertia (the Schur complement `I_m + I_a − J²/I_s` is the
+    /// pitch's effective inertia).
+    #[must_use]
+    pub fn eigen_bound(&self, i_s: f64, omega: f64, theta_dot: f64, near: bool) -> f64 {
+        let i_eff = self.pitch_inertia() - self.product * self.product / i_s;
+        // |d(C_N x̂_cp)/dα| ≤ 3 over [0, 90°] (C_N' ≤ 3.3 · x̂ ≤ 0.46, plus C_N ≤ 3.5 · 0.26).
+        let mut k = self.stiffness + 3.0 * self.half_rho_h2 * omega * omega
+            + self.membrane_pitch_inertia * omega * omega;
+        let mut c = self.damping + 2.0 * self.rotational_drag * theta_dot.abs();
+        if near {
+            k += self.stop_stiffness;
+            c += self.stop_damping;
+        }
+        c / i_eff + (k / i_eff).sqrt()
+    }
+
+    /// The steady pitch at a constant stroke speed `omega` (rad, signed with it): the root
+    /// of `k_h θ − ½ρH₂C_N x̂_cp φ'² − I_m sinθ cosθ φ'²` below the stop, by bisection,
+    /// or on the stop (the stop's penetration added) when the moment there exceeds `k_h θ_max`.
+    #[must_use]
+    pub fn steady_pitch(&self, omega: f64) -> f64 {
+        let w2 = omega * omega;
+        let residual = |th: f64| {
+            let a = FRAC_PI_2 - th;
+            let over = (th - self.stop).max(0.0);
+            self.stiffness * th + self.stop_stiffness * over
+                - self.half_rho_h2 * normal_coefficient(a) * centre_of_pressure(a) * w2
+                - self.membrane_pitch_inertia * th.sin() * th.cos() * w2
+        };
+        let (mut lo, mut hi) = (0.0, FRAC_PI_2);
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if residual(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (0.5 * (lo + hi)).copysign(omega)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

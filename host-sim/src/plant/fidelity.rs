@@ -37,6 +37,7 @@ use crate::plant::hold::Hold;
 use crate::plant::motor::{
     terminal_voltages, BridgeParams, BridgeState, MotorParams, RlStep, Topology,
 };
+use crate::plant::blade_element::PitchState;
 use crate::plant::wing::{Load, MechEnergy, MechState, Mechanics};
 
 /// What the bridge is told to do for one PWM period.
@@ -150,6 +151,8 @@ pub trait Plant {
     ) -> PeriodResult;
     /// Mechanical state.
     fn mech_state(&self) -> MechState;
+    /// The dynamic pitch hinge's state (at rest for every other wing).
+    fn pitch_state(&self) -> PitchState;
     /// Energy ledger.
     fn ledger(&self) -> Ledger;
     /// Stored energy: mechanical plus magnetic (J).
@@ -185,6 +188,7 @@ pub struct PlantModel {
 pub struct AveragedPlant {
     m: PlantModel,
     s: MechState,
+    p: PitchState,
     ledger: Ledger,
     step: f64,
     ideal: bool,
@@ -196,8 +200,33 @@ impl PlantModel {
     #[inline]
     #[must_use]
     pub fn stable_step(&self, s: MechState, near: bool) -> f64 {
+        self.mech.stable_step(s, near, self.extra_damping())
+    }
+
+    /// The motor's electromagnetic damping `K_t K_e / R`, plus, with a gear mesh loss `ε`,
+    /// the slope bound of its `tanh`, `ε K_t (V_s/R) / ω_c` (at the stall torque).
+    #[inline]
+    fn extra_damping(&self) -> f64 {
         let em = self.motor.kt * self.motor.ke / self.motor.resistance;
-        self.mech.stable_step(s, near, em)
+        let eps = self.mech.gear_mesh();
+        if eps > 0.0 {
+            em + eps * self.motor.kt * self.bridge.supply_v / self.motor.resistance
+                / crate::plant::wing::COULOMB_SMOOTHING_RAD_S
+        } else {
+            em
+        }
+    }
+
+    /// [`Self::stable_step`] with the dynamic pitch's mode at pitch state `p`
+    /// ([`Mechanics::stable_step_pitched`]); equal to it for every other wing.
+    #[inline]
+    #[must_use]
+    pub fn stable_step_pitched(&self, s: MechState, p: PitchState, near: bool) -> f64 {
+        if self.mech.pitch_dynamics().is_some() {
+            self.mech.stable_step_pitched(s, p, near, self.extra_damping())
+        } else {
+            self.stable_step(s, near)
+        }
     }
 }
 
@@ -210,6 +239,7 @@ impl AveragedPlant {
         AveragedPlant {
             m,
             s: s0,
+            p: PitchState::default(),
             ledger: Ledger::default(),
             step,
             ideal,
@@ -470,7 +500,7 @@ impl Plant for AveragedPlant {
         } else {
             self.step
         };
-        let h_max = h_max.min(m.stable_step(self.s, near));
+        let h_max = h_max.min(m.stable_step_pitched(self.s, self.p, near));
         let avg = LinearAverage::new(m, cmd, self.s.omega, period, self.ideal);
         // The exact RL average delivers the period's charge where the switching waveform
         // does, in the ON window `[0, |d|T)` (the diode tail after it lasts ≤ L/R·ln 2):
@@ -503,7 +533,7 @@ impl Plant for AveragedPlant {
                 // φ'' at the step start comes with RK4's first stage.
                 let a0 = m
                     .mech
-                    .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, w| kt * cur(w));
+                    .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |_, w| kt * cur(w));
                 // Per-period energies are affine in ω, so their integral over the step is
                 // exact at the mean speed Δφ/h.
                 let w_mean = (self.s.phi - s0.phi) / h - avg.omega_ref;
@@ -513,7 +543,7 @@ impl Plant for AveragedPlant {
                 self.ledger.elec.diode += (avg.diode + avg.diode_slope * w_mean) * frac;
                 self.ledger.elec.copper += (avg.copper + avg.copper_slope * w_mean) * frac;
                 if next_sample < offsets.len() {
-                    let a1 = m.mech.accel(self.s, kt * cur(self.s.omega));
+                    let a1 = m.mech.accel_pitched(self.s, self.p, kt * cur(self.s.omega));
                     let omega_at = Hermite::new(s0.omega, a0, self.s.omega, a1, h);
                     while next_sample < offsets.len() && offsets[next_sample] < t0 + h + 1e-15 {
                         let off = offsets[next_sample];
@@ -548,12 +578,16 @@ impl Plant for AveragedPlant {
         self.s
     }
 
+    fn pitch_state(&self) -> PitchState {
+        self.p
+    }
+
     fn ledger(&self) -> Ledger {
         self.ledger
     }
 
     fn stored_energy(&self) -> f64 {
-        self.m.mech.stored_energy(self.s)
+        self.m.mech.stored_energy_pitched(self.s, self.p)
     }
 
     fn set_load(&mut self, load: Load) {
@@ -575,6 +609,7 @@ const H_FLOAT: f64 = 250e-6;
 pub struct SwitchingPlant {
     m: PlantModel,
     s: MechState,
+    p: PitchState,
     i: f64,
     ledger: Ledger,
     h_conduct: f64,
@@ -589,6 +624,7 @@ impl SwitchingPlant {
         SwitchingPlant {
             m,
             s: s0,
+            p: PitchState::default(),
             i: 0.0,
             ledger: Ledger::default(),
             h_conduct,
@@ -621,7 +657,7 @@ impl SwitchingPlant {
             };
             // RK4's stability limit where a stiff term needs it (never at the defaults).
             let h_stable = m
-                .stable_step(self.s, near)
+                .stable_step_pitched(self.s, self.p, near)
                 .max(dt / MAX_SUBSTEPS_PER_PERIOD as f64);
             let h_lim = h_base.min(h_stable);
             if let Topology::Float = top {
@@ -631,11 +667,11 @@ impl SwitchingPlant {
                     self.h_float.min(h_stable)
                 });
                 m.mech
-                    .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, _| 0.0);
+                    .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |_, _| 0.0);
                 left -= h;
                 continue;
             }
-            let a0 = m.mech.accel(self.s, kt * self.i);
+            let a0 = m.mech.accel_pitched(self.s, self.p, kt * self.i);
             let v = top.winding_voltage(emf, &m.bridge);
             let step = RlStep::new(&m.motor, v, self.i, emf, ke * a0);
             // Once the exponential transient has died out the current is smooth (the
@@ -664,7 +700,7 @@ impl SwitchingPlant {
                 // RK4 evaluates the torque at exactly t = 0, h/2 and h.
                 let tq = [kt * cur[0], kt * cur[1], kt * cur[2]];
                 m.mech
-                    .rk4_step(&mut self.s, &mut self.ledger.mech, h, |t, _| {
+                    .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |t, _| {
                         if t == 0.0 {
                             tq[0]
                         } else if t == h {
@@ -711,15 +747,15 @@ impl SwitchingPlant {
             let near = m.mech.near_stop(self.s, 0.15);
             let h_max = if near { 10e-6 } else { self.h_float };
             let h_max = h_max.min(
-                m.stable_step(self.s, near)
+                m.stable_step_pitched(self.s, self.p, near)
                     .max((period - t0) / MAX_SUBSTEPS_PER_PERIOD as f64),
             );
             let h = (period - t).min(h_max);
             let s0 = self.s;
             let a0 = m
                 .mech
-                .rk4_step(&mut self.s, &mut self.ledger.mech, h, |_, _| 0.0);
-            let a1 = m.mech.accel(self.s, 0.0);
+                .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |_, _| 0.0);
+            let a1 = m.mech.accel_pitched(self.s, self.p, 0.0);
             let omega_at = Hermite::new(s0.omega, a0, self.s.omega, a1, h);
             while let Some(&o) = offsets.get(k) {
                 let o = o.clamp(0.0, period);
@@ -832,12 +868,16 @@ impl Plant for SwitchingPlant {
         self.s
     }
 
+    fn pitch_state(&self) -> PitchState {
+        self.p
+    }
+
     fn ledger(&self) -> Ledger {
         self.ledger
     }
 
     fn stored_energy(&self) -> f64 {
-        self.m.mech.stored_energy(self.s) + 0.5 * self.m.motor.inductance * self.i * self.i
+        self.m.mech.stored_energy_pitched(self.s, self.p) + 0.5 * self.m.motor.inductance * self.i * self.i
     }
 
     fn set_load(&mut self, load: Load) {

@@ -34,7 +34,7 @@
 //! Coulomb, stop damping) are integrated as extra states so that the energy ledger is
 //! consistent with the trajectory to the order of the method.
 
-use crate::plant::blade_element::QuasiSteady;
+use crate::plant::blade_element::{PitchDynamics, PitchForces, PitchState, QuasiSteady};
 use crate::plant::cage::{PoleImpulses, PoleStops};
 use crate::plant::contact::Obstacle;
 use crate::plant::coupling::{CrossedStrings, Side};
@@ -174,6 +174,25 @@ pub enum Aero {
     /// Blade-element quasi-steady drag torque and lift with a quasi-static pitch hinge
     /// ([`crate::plant::blade_element`]); [`Mechanics::drag`] is not used.
     BladeElement(QuasiSteady),
+    /// The blade-element wing with the issue-10 options ([`WingExt`]): a dynamic pitch
+    /// hinge and/or a load-dependent gear mesh loss. With neither, the scenario builds
+    /// [`Aero::BladeElement`] (so existing outputs stay bit-identical).
+    BladeElementExt(WingExt),
+}
+
+/// The blade-element wing with a dynamic pitch hinge (`wing.pitch_model = dynamic`) and/or
+/// the gearbox's load-dependent mesh loss (`motor.gear_mesh_loss`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WingExt {
+    /// The quasi-static aerodynamics (used when `pitch` is `None`).
+    pub qs: QuasiSteady,
+    /// The pitch hinge as its own degree of freedom; the pitch state lives with the plant
+    /// ([`Mechanics::rk4_step_pitched`]).
+    pub pitch: Option<PitchDynamics>,
+    /// Gear mesh loss `ε`: a Coulomb-like torque `ε |τ_m| tanh(φ'/ω_c)` opposing the
+    /// stroke, proportional to the transmitted motor torque (sliding friction at the teeth
+    /// grows with the tooth load; docs/physics.md §14).
+    pub gear_mesh: f64,
 }
 
 /// Lumped output-shaft mechanics of one wing (SI).
@@ -265,6 +284,11 @@ impl Mechanics {
         let aero = match &self.aero {
             Aero::Lumped => self.drag * omega.abs() * omega,
             Aero::BladeElement(q) => q.drag_torque(omega),
+            // The dynamic pitch's drag depends on θ: added in `stage_pitched`.
+            Aero::BladeElementExt(x) => match x.pitch {
+                None => x.qs.drag_torque(omega),
+                Some(_) => 0.0,
+            },
         };
         let coul = if self.coulomb > 0.0 {
             self.coulomb * (omega / COULOMB_SMOOTHING_RAD_S).tanh()
@@ -309,6 +333,7 @@ impl Mechanics {
         match &self.aero {
             Aero::Lumped => 0.0,
             Aero::BladeElement(q) => q.lift(omega),
+            Aero::BladeElementExt(x) => x.qs.lift(omega),
         }
     }
 
@@ -320,6 +345,44 @@ impl Mechanics {
         match &self.aero {
             Aero::Lumped => 0.0,
             Aero::BladeElement(q) => q.pitch(omega),
+            Aero::BladeElementExt(x) => x.qs.pitch(omega),
+        }
+    }
+
+    /// The wing's pitch (rad): the dynamic hinge's `θ` from `p` when it has one, else the
+    /// quasi-static [`Self::pitch`] at `s.omega`.
+    #[must_use]
+    pub fn pitch_of(&self, s: MechState, p: PitchState) -> f64 {
+        match &self.aero {
+            Aero::BladeElementExt(WingExt { pitch: Some(_), .. }) => p.theta,
+            _ => self.pitch(s.omega),
+        }
+    }
+
+    /// The wing's lift (N) at stroke state `s` and pitch state `p`.
+    #[must_use]
+    pub fn lift_of(&self, s: MechState, p: PitchState) -> f64 {
+        match &self.aero {
+            Aero::BladeElementExt(WingExt { pitch: Some(d), .. }) => d.forces(s.omega, p).lift,
+            _ => self.lift(s.omega),
+        }
+    }
+
+    /// The gear mesh loss `ε` (0 unless [`Aero::BladeElementExt`] sets it).
+    #[must_use]
+    pub fn gear_mesh(&self) -> f64 {
+        match &self.aero {
+            Aero::BladeElementExt(x) => x.gear_mesh,
+            _ => 0.0,
+        }
+    }
+
+    /// The dynamic pitch hinge, if the wing has one.
+    #[must_use]
+    pub fn pitch_dynamics(&self) -> Option<PitchDynamics> {
+        match &self.aero {
+            Aero::BladeElementExt(x) => x.pitch,
+            _ => None,
         }
     }
 
@@ -328,6 +391,40 @@ impl Mechanics {
     #[must_use]
     pub fn accel(&self, s: MechState, tau_m: f64) -> f64 {
         (tau_m - self.passive_loaded(s.phi, s.omega).0) / self.inertia
+    }
+
+    /// [`Self::accel`] with the pitch state `p` (the dynamic hinge's coupling to the
+    /// stroke; equal to `accel` for every other wing).
+    #[must_use]
+    pub fn accel_pitched(&self, s: MechState, p: PitchState, tau_m: f64) -> f64 {
+        match &self.aero {
+            Aero::BladeElementExt(x) => {
+                let (d, _) = self.stage_pitched(x, &|_, _| tau_m, 0.0, s.phi, s.omega, p);
+                d[1]
+            }
+            _ => self.accel(s, tau_m),
+        }
+    }
+
+    /// [`Self::stored_energy`] plus the dynamic pitch's kinetic, coupling, hinge and stop
+    /// energy (J).
+    #[must_use]
+    pub fn stored_energy_pitched(&self, s: MechState, p: PitchState) -> f64 {
+        self.stored_energy(s)
+            + self
+                .pitch_dynamics()
+                .map_or(0.0, |d| d.stored_energy(s.omega, p))
+    }
+
+    /// [`Self::stable_step`] with the dynamic pitch's mode bounded too (at the pitch rate
+    /// of `p`, its stop always counted).
+    #[must_use]
+    pub fn stable_step_pitched(&self, s: MechState, p: PitchState, near: bool, extra_damping: f64) -> f64 {
+        let mut bound = self.eigen_bound(s, near, extra_damping);
+        if let Some(d) = self.pitch_dynamics() {
+            bound += d.eigen_bound(self.inertia, s.omega, p.theta_dot, true);
+        }
+        RK4_STABLE_H_LAMBDA / bound
     }
 
     /// Stored mechanical energy: kinetic, spring and stop potential (J).
@@ -360,6 +457,7 @@ impl Mechanics {
         let drag = match &self.aero {
             Aero::Lumped => self.drag,
             Aero::BladeElement(q) => self.drag + q.drag_bound(),
+            Aero::BladeElementExt(x) => self.drag + x.qs.drag_bound(),
         };
         let mut c = self.viscous
             + 2.0 * drag * s.omega.abs()
@@ -447,6 +545,11 @@ impl Mechanics {
         h: f64,
         torque: F,
     ) -> f64 {
+        if let Aero::BladeElementExt(_) = self.aero {
+            // Callers holding a pitch state use `rk4_step_pitched`; here it starts at rest.
+            let mut p = PitchState::default();
+            return self.rk4_step_pitched(s, &mut p, e, h, torque);
+        }
         let inv_i = 1.0 / self.inertia;
         let f = |t: f64, phi: f64, omega: f64| self.stage(&torque, inv_i, t, phi, omega);
         let (k1, p1) = f(0.0, s.phi, s.omega);
@@ -479,6 +582,118 @@ impl Mechanics {
         if let Aero::BladeElement(_) = self.aero {
             e.lift_impulse += q(7);
         }
+        k1[1]
+    }
+
+    /// One stage of the extended wing ([`Aero::BladeElementExt`]): the derivatives
+    /// `[φ', φ'', θ', θ'']` and the powers of [`Self::stage`], with the mesh loss booked as
+    /// Coulomb, the hinge damping as viscous, the pitch stop's damping as stop, and the air's
+    /// work on the pitch (`−M_aero θ' + K_rd |θ'|³`) as aero.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn stage_pitched<F: Fn(f64, f64) -> f64>(
+        &self,
+        x: &WingExt,
+        torque: &F,
+        t: f64,
+        phi: f64,
+        omega: f64,
+        p: PitchState,
+    ) -> ([f64; 4], [f64; 8]) {
+        let tau = torque(t, omega);
+        let (passive, pw, l) = self.passive_loaded(phi, omega);
+        let mesh = if x.gear_mesh > 0.0 {
+            x.gear_mesh * tau.abs() * (omega / COULOMB_SMOOTHING_RAD_S).tanh()
+        } else {
+            0.0
+        };
+        let (acc, f, lift) = match &x.pitch {
+            Some(d) => {
+                let f = d.forces(omega, p);
+                let q_phi = tau - passive - mesh - f.drag_torque;
+                let (a, b) = d.accelerations(self.inertia, q_phi, omega, p, &f);
+                ([a, b], f, f.lift)
+            }
+            None => (
+                [(tau - passive - mesh) / self.inertia, 0.0],
+                PitchForces::default(),
+                x.qs.lift(omega),
+            ),
+        };
+        let td = p.theta_dot;
+        (
+            [omega, acc[0], td, acc[1]],
+            [
+                tau * omega,
+                pw[0] + f.hinge_damping * td,
+                pw[1] + f.drag_torque * omega - f.aero_moment * td + f.rotational_drag * td,
+                pw[2] + mesh * omega,
+                pw[3] + f.stop_damping * td,
+                l * omega,
+                l,
+                lift,
+            ],
+        )
+    }
+
+    /// One RK4 step of length `h` with the wing's pitch state `p` (advanced too when the
+    /// wing has a dynamic pitch hinge). Equal to [`Self::rk4_step`] for every wing but
+    /// [`Aero::BladeElementExt`]. Returns the stroke acceleration at the step start.
+    pub fn rk4_step_pitched<F: Fn(f64, f64) -> f64>(
+        &self,
+        s: &mut MechState,
+        p: &mut PitchState,
+        e: &mut MechEnergy,
+        h: f64,
+        torque: F,
+    ) -> f64 {
+        let Aero::BladeElementExt(x) = &self.aero else {
+            return self.rk4_step(s, e, h, torque);
+        };
+        let f = |t: f64, y: [f64; 4]| {
+            let ps = PitchState {
+                theta: y[2],
+                theta_dot: y[3],
+            };
+            self.stage_pitched(x, &torque, t, y[0], y[1], ps)
+        };
+        let y0 = [s.phi, s.omega, p.theta, p.theta_dot];
+        let add = |y: [f64; 4], k: [f64; 4], c: f64| {
+            [y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3]]
+        };
+        let (k1, p1) = f(0.0, y0);
+        let y2 = add(y0, k1, 0.5 * h);
+        let (k2, p2) = f(0.5 * h, y2);
+        let y3 = add(y0, k2, 0.5 * h);
+        let (k3, p3) = f(0.5 * h, y3);
+        let y4 = add(y0, k3, h);
+        let (k4, p4) = f(h, y4);
+        let w = h / 6.0;
+        if let Load::Poles { stops, .. } = &self.load {
+            let xs = [
+                (y0[0], y0[1], w),
+                (y2[0], y2[1], 2.0 * w),
+                (y3[0], y3[1], 2.0 * w),
+                (y4[0], y4[1], w),
+            ];
+            pole_impulses(stops, &xs, &mut e.poles);
+        }
+        let nxt = |j: usize| y0[j] + w * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        s.phi = nxt(0);
+        s.omega = nxt(1);
+        p.theta = nxt(2);
+        p.theta_dot = nxt(3);
+        let q = |j: usize| w * (p1[j] + 2.0 * p2[j] + 2.0 * p3[j] + p4[j]);
+        e.shaft += q(0);
+        e.viscous += q(1);
+        e.aero += q(2);
+        e.coulomb += q(3);
+        e.stop += q(4);
+        if !matches!(self.load, Load::Free) || self.hold.is_some() {
+            e.load += q(5);
+            e.load_impulse += q(6);
+        }
+        e.lift_impulse += q(7);
         k1[1]
     }
 }

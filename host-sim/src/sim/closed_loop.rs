@@ -135,6 +135,13 @@ impl<P: Plant, C: TickController, E: Event, O: Observer> WingLoop<P, C, E, O> {
         self.plant.mech_state()
     }
 
+    /// The plant's pitch state now (the dynamic hinge's; at rest otherwise).
+    #[inline]
+    #[must_use]
+    pub fn pitch_state(&self) -> crate::plant::blade_element::PitchState {
+        self.plant.pitch_state()
+    }
+
     /// The plant (its ledger, for a co-simulation's lift).
     #[inline]
     pub fn plant(&self) -> &P {

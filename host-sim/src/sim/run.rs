@@ -285,6 +285,11 @@ impl<P: Plant, C: TickController> ScenarioLoop<P, C> {
         self.wing.mech_state()
     }
 
+    /// The plant's pitch state now (the dynamic hinge's; at rest otherwise).
+    pub(crate) fn pitch_state(&self) -> crate::plant::blade_element::PitchState {
+        self.wing.pitch_state()
+    }
+
     /// The plant's energy ledger now (its `mech.lift_impulse` gives the lift).
     pub(crate) fn ledger(&self) -> crate::plant::Ledger {
         self.wing.plant().ledger()

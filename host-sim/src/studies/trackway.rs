@@ -243,8 +243,8 @@ fn run<P: Plant>(
             height.push(st.z);
             lift.push([fl, fr]);
             pitch.push([
-                lm.pitch(l.mech_state().omega),
-                rm.pitch(r.mech_state().omega),
+                lm.pitch_of(l.mech_state(), l.pitch_state()),
+                rm.pitch_of(r.mech_state(), r.pitch_state()),
             ]);
         }
         if let Some(p) = opts.progress {
