@@ -67,7 +67,11 @@ pub const RULE_KEYS: &[&[&str]] = &[
     &[KEY.sim.analysis_window_s, KEY.sim.duration_s],
     &[KEY.obstacle.t_on_s, KEY.obstacle.t_off_s],
     &[KEY.catch.t_on_s, KEY.catch.t_off_s],
-    &[KEY.wing.model, KEY.wing.pitch_model, KEY.motor.gear_mesh_loss],
+    &[
+        KEY.wing.model,
+        KEY.wing.pitch_model,
+        KEY.motor.gear_mesh_loss,
+    ],
     &[
         KEY.sensor.passband_hz,
         KEY.sensor.stopband_db,

@@ -41,8 +41,9 @@ pub use crate::config::params::Fidelity;
 use crate::config::params::{
     spec, AdcSi, AveragedModel, BridgeSi, CageLayout, CageSi, CageWing, CalibrationForm,
     CalibrationSi, ControlSi, CouplingSi, DsaDiscretization, DsaSi, EstimatorMethod, EstimatorSi,
-    MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params, PitchModel, RlCompensationMode, SensorSi,
-    Si, SimSi, Strings, SyncSi, TrackwaySi, WingModel, WingPlanform, WingSi, KEY, KEYS,
+    MapperMode, MapperSi, MotorSi, ObstacleMode, ObstacleSi, Params, PitchModel,
+    RlCompensationMode, SensorSi, Si, SimSi, Strings, SyncSi, TrackwaySi, WingModel, WingPlanform,
+    WingSi, KEY, KEYS,
 };
 use crate::config::units::{MICRO, MILLI, NANO};
 use crate::error::SimError;

@@ -459,7 +459,12 @@ impl BladeElementWing {
     /// The dynamic passive pitch of this wing (`wing.pitch_model = dynamic`): hinge
     /// damping `c_h`, pitch-stop stiffness and damping (SI).
     #[must_use]
-    pub fn pitch_dynamics(&self, damping: f64, stop_stiffness: f64, stop_damping: f64) -> PitchDynamics {
+    pub fn pitch_dynamics(
+        &self,
+        damping: f64,
+        stop_stiffness: f64,
+        stop_damping: f64,
+    ) -> PitchDynamics {
         let m = self.moments();
         let pm = self.pitch_moments();
         let rho = self.air_density;
@@ -625,7 +630,14 @@ impl PitchDynamics {
     /// `f` (module doc of [`PitchDynamics`]).
     #[inline]
     #[must_use]
-    pub fn accelerations(&self, i_s: f64, q_phi: f64, omega: f64, p: PitchState, f: &PitchForces) -> (f64, f64) {
+    pub fn accelerations(
+        &self,
+        i_s: f64,
+        q_phi: f64,
+        omega: f64,
+        p: PitchState,
+        f: &PitchForces,
+    ) -> (f64, f64) {
         let (s, c) = p.theta.sin_cos();
         let im = self.membrane_pitch_inertia;
         let m11 = i_s + im * s * s;
@@ -637,7 +649,9 @@ impl PitchDynamics {
             - f.rotational_drag
             - f.stop_spring
             - f.stop_damping;
-        let r1 = q_phi - 2.0 * im * s * c * omega * p.theta_dot - self.product * s * p.theta_dot * p.theta_dot;
+        let r1 = q_phi
+            - 2.0 * im * s * c * omega * p.theta_dot
+            - self.product * s * p.theta_dot * p.theta_dot;
         let r2 = q_theta + im * s * c * omega * omega;
         let det = m11 * m22 - m12 * m12;
         ((m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det)
@@ -651,7 +665,8 @@ impl PitchDynamics {
     pub fn eigen_bound(&self, i_s: f64, omega: f64, theta_dot: f64, near: bool) -> f64 {
         let i_eff = self.pitch_inertia() - self.product * self.product / i_s;
         // |d(C_N x̂_cp)/dα| ≤ 3 over [0, 90°] (C_N' ≤ 3.3 · x̂ ≤ 0.46, plus C_N ≤ 3.5 · 0.26).
-        let mut k = self.stiffness + 3.0 * self.half_rho_h2 * omega * omega
+        let mut k = self.stiffness
+            + 3.0 * self.half_rho_h2 * omega * omega
             + self.membrane_pitch_inertia * omega * omega;
         let mut c = self.damping + 2.0 * self.rotational_drag * theta_dot.abs();
         if near {

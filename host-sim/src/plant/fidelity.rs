@@ -33,11 +33,11 @@
 //! (`tests/self_start.rs`). The ideal textbook average (`"ideal"`) keeps the uniform
 //! spreading: it is the model the linear analysis and the scipy reference assume.
 
+use crate::plant::blade_element::PitchState;
 use crate::plant::hold::Hold;
 use crate::plant::motor::{
     terminal_voltages, BridgeParams, BridgeState, MotorParams, RlStep, Topology,
 };
-use crate::plant::blade_element::PitchState;
 use crate::plant::wing::{Load, MechEnergy, MechState, Mechanics};
 
 /// What the bridge is told to do for one PWM period.
@@ -210,7 +210,8 @@ impl PlantModel {
         let em = self.motor.kt * self.motor.ke / self.motor.resistance;
         let eps = self.mech.gear_mesh();
         if eps > 0.0 {
-            em + eps * self.motor.kt * self.bridge.supply_v / self.motor.resistance
+            em + eps * self.motor.kt * self.bridge.supply_v
+                / self.motor.resistance
                 / crate::plant::wing::COULOMB_SMOOTHING_RAD_S
         } else {
             em
@@ -223,7 +224,8 @@ impl PlantModel {
     #[must_use]
     pub fn stable_step_pitched(&self, s: MechState, p: PitchState, near: bool) -> f64 {
         if self.mech.pitch_dynamics().is_some() {
-            self.mech.stable_step_pitched(s, p, near, self.extra_damping())
+            self.mech
+                .stable_step_pitched(s, p, near, self.extra_damping())
         } else {
             self.stable_step(s, near)
         }
@@ -531,9 +533,13 @@ impl Plant for AveragedPlant {
             for _ in 0..n {
                 let s0 = self.s;
                 // φ'' at the step start comes with RK4's first stage.
-                let a0 = m
-                    .mech
-                    .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |_, w| kt * cur(w));
+                let a0 = m.mech.rk4_step_pitched(
+                    &mut self.s,
+                    &mut self.p,
+                    &mut self.ledger.mech,
+                    h,
+                    |_, w| kt * cur(w),
+                );
                 // Per-period energies are affine in ω, so their integral over the step is
                 // exact at the mean speed Δφ/h.
                 let w_mean = (self.s.phi - s0.phi) / h - avg.omega_ref;
@@ -666,8 +672,13 @@ impl SwitchingPlant {
                 } else {
                     self.h_float.min(h_stable)
                 });
-                m.mech
-                    .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |_, _| 0.0);
+                m.mech.rk4_step_pitched(
+                    &mut self.s,
+                    &mut self.p,
+                    &mut self.ledger.mech,
+                    h,
+                    |_, _| 0.0,
+                );
                 left -= h;
                 continue;
             }
@@ -699,8 +710,12 @@ impl SwitchingPlant {
                 i_end = cur[2];
                 // RK4 evaluates the torque at exactly t = 0, h/2 and h.
                 let tq = [kt * cur[0], kt * cur[1], kt * cur[2]];
-                m.mech
-                    .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |t, _| {
+                m.mech.rk4_step_pitched(
+                    &mut self.s,
+                    &mut self.p,
+                    &mut self.ledger.mech,
+                    h,
+                    |t, _| {
                         if t == 0.0 {
                             tq[0]
                         } else if t == h {
@@ -708,7 +723,8 @@ impl SwitchingPlant {
                         } else {
                             tq[1]
                         }
-                    });
+                    },
+                );
                 charge += qi;
                 self.ledger.elec.copper += m.motor.resistance * qi2;
                 match top {
@@ -752,9 +768,13 @@ impl SwitchingPlant {
             );
             let h = (period - t).min(h_max);
             let s0 = self.s;
-            let a0 = m
-                .mech
-                .rk4_step_pitched(&mut self.s, &mut self.p, &mut self.ledger.mech, h, |_, _| 0.0);
+            let a0 = m.mech.rk4_step_pitched(
+                &mut self.s,
+                &mut self.p,
+                &mut self.ledger.mech,
+                h,
+                |_, _| 0.0,
+            );
             let a1 = m.mech.accel_pitched(self.s, self.p, 0.0);
             let omega_at = Hermite::new(s0.omega, a0, self.s.omega, a1, h);
             while let Some(&o) = offsets.get(k) {
@@ -877,7 +897,8 @@ impl Plant for SwitchingPlant {
     }
 
     fn stored_energy(&self) -> f64 {
-        self.m.mech.stored_energy_pitched(self.s, self.p) + 0.5 * self.m.motor.inductance * self.i * self.i
+        self.m.mech.stored_energy_pitched(self.s, self.p)
+            + 0.5 * self.m.motor.inductance * self.i * self.i
     }
 
     fn set_load(&mut self, load: Load) {

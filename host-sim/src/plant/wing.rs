@@ -419,7 +419,13 @@ impl Mechanics {
     /// [`Self::stable_step`] with the dynamic pitch's mode bounded too (at the pitch rate
     /// of `p`, its stop always counted).
     #[must_use]
-    pub fn stable_step_pitched(&self, s: MechState, p: PitchState, near: bool, extra_damping: f64) -> f64 {
+    pub fn stable_step_pitched(
+        &self,
+        s: MechState,
+        p: PitchState,
+        near: bool,
+        extra_damping: f64,
+    ) -> f64 {
         let mut bound = self.eigen_bound(s, near, extra_damping);
         if let Some(d) = self.pitch_dynamics() {
             bound += d.eigen_bound(self.inertia, s.omega, p.theta_dot, true);
@@ -659,7 +665,12 @@ impl Mechanics {
         };
         let y0 = [s.phi, s.omega, p.theta, p.theta_dot];
         let add = |y: [f64; 4], k: [f64; 4], c: f64| {
-            [y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3]]
+            [
+                y[0] + c * k[0],
+                y[1] + c * k[1],
+                y[2] + c * k[2],
+                y[3] + c * k[3],
+            ]
         };
         let (k1, p1) = f(0.0, y0);
         let y2 = add(y0, k1, 0.5 * h);
