@@ -308,9 +308,9 @@ declare_keys! {
         pitch_model: choice PitchModel = "quasi_static", choice::<PitchModel>() => pitch_model,
             "blade_element: passive pitch quasi_static (hinge balance at every instant) or dynamic (pitch inertia, hinge, aero and inertial moments; docs/physics.md §14)";
         pitch_damping_n_mm_s_per_rad: real f64 = 1.4e-4, real(0.0, 100.0) => pitch_damping * MILLI,
-            "blade_element, dynamic pitch: flexure damping c_h (PET loss factor 0.02 at the 18.6 Hz pitch mode, docs/physics.md §14)";
+            "blade_element, dynamic pitch: flexure damping c_h (PET loss factor ≈ 0.016 at the 18.6 Hz pitch mode, docs/physics.md §14)";
         pitch_stop_stiffness_n_mm_per_rad: real f64 = 50.0, real(0.0, 1e5) => pitch_stop_stiffness * MILLI,
-            "blade_element, dynamic pitch: ±θ_max stop contact stiffness (chosen: < 2° penetration at 250 rad/s stroke speed)";
+            "blade_element, dynamic pitch: ±θ_max stop contact stiffness (chosen: 1.8° past the stop at 200 rad/s stroke speed)";
         pitch_stop_damping_n_mm_s_per_rad: real f64 = 0.06, real(0.0, 1e3) => pitch_stop_damping * MILLI,
             "blade_element, dynamic pitch: stop contact damping (chosen: damping ratio ≈ 0.5 on the stop)";
     }
