@@ -225,3 +225,28 @@ fn mesh_loss_grows_with_the_transmitted_torque() {
         );
     }
 }
+
+// The new keys at their defaults leave the blade-element wing on the quasi-static
+// `Aero::BladeElement` path (what keeps every existing output bit-identical, checked by
+// hand on the fig6 and nominal JSON, docs/physics.md §14), and a lumped wing with the
+// dynamic pitch or the mesh loss is refused, naming the keys.
+#[test]
+fn defaults_keep_the_old_path_and_the_lumped_wing_refuses_the_new_keys() {
+    let s = scenario(|p| p.wing.model = WingModel::BladeElement);
+    assert!(matches!(s.mechanics().aero, Aero::BladeElement(_)));
+    for edit in [
+        (|p: &mut dsa_sim::config::params::Params| p.wing.pitch_model = PitchModel::Dynamic)
+            as fn(&mut dsa_sim::config::params::Params),
+        |p| p.motor.gear_mesh_loss = 0.2,
+    ] {
+        let mut s = dsa_sim::config::scenario::Scenario::defaults();
+        let err = s
+            .edit(edit)
+            .expect_err("lumped wing with a blade-element option");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("wing.pitch_model") && msg.contains("motor.gear_mesh_loss"),
+            "{msg}"
+        );
+    }
+}
