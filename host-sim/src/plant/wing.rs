@@ -702,7 +702,7 @@ impl Mechanics {
         let y4 = add(y0, k3, h);
         let (k4, p4) = f(h, y4);
         let w = h / 6.0;
-        if let Load::Poles { stops, .. } = &self.load {
+        if let Load::Poles { stops, .. } | Load::InFlight { stops, .. } = &self.load {
             let xs = [
                 (y0[0], y0[1], w),
                 (y2[0], y2[1], 2.0 * w),
