@@ -439,6 +439,15 @@ fn fly<P: Plant>(
     let (lm, rm) = (ls.mechanics(), rs.mechanics());
     let qs = match lm.aero {
         Aero::BladeElement(q) => q,
+        Aero::BladeElementExt(e) if e.pitch.is_none() => e.qs,
+        Aero::BladeElementExt(_) => {
+            return Err(SimError::invalid(
+                KEY.wing.pitch_model,
+                "\"dynamic\"",
+                "must be \"quasi_static\" in flight (the flight loop's wing loads use the \
+                 quasi-static pitch)",
+            ))
+        }
         Aero::Lumped => {
             return Err(SimError::invalid(
                 KEY.wing.model,
