@@ -228,3 +228,26 @@ fn dt_halving_and_determinism() {
         );
     }
 }
+
+// The flight loop's wing loads take the quasi-static pitch of the blade-element wing
+// (docs/freeflight.md, "What acts on the body"), so a dynamic pitch hinge
+// (`wing.pitch_model = dynamic`, physics.md §14) is refused before any flight, naming
+// the key; the gear mesh loss alone is accepted (its wing keeps the quasi-static pitch).
+#[test]
+fn flight_refuses_the_dynamic_pitch_by_name() {
+    let opts = RunOptions {
+        record: false,
+        progress: None,
+    };
+    let s = scenario("sync", &[(KEY.wing.pitch_model, "dynamic")]);
+    let e = simulate_flight(&s, &Release::default(), &opts).unwrap_err();
+    assert!(e.to_string().contains(KEY.wing.pitch_model), "{e}");
+    let s = scenario(
+        "sync",
+        &[
+            (KEY.motor.gear_mesh_loss, "0.1"),
+            (KEY.flight.duration_s, "0.2"),
+        ],
+    );
+    assert!(simulate_flight(&s, &Release::default(), &opts).is_ok());
+}

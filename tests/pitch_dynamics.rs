@@ -5,7 +5,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use dsa_sim::config::params::{PitchModel, WingModel};
+use dsa_sim::config::params::{PitchModel, WingModel, KEY};
 use dsa_sim::plant::blade_element::{
     centre_of_pressure, normal_coefficient, BladeElementWing, PitchState,
 };
@@ -245,7 +245,7 @@ fn defaults_keep_the_old_path_and_the_lumped_wing_refuses_the_new_keys() {
             .expect_err("lumped wing with a blade-element option");
         let msg = err.to_string();
         assert!(
-            msg.contains("wing.pitch_model") && msg.contains("motor.gear_mesh_loss"),
+            msg.contains(KEY.wing.pitch_model) && msg.contains(KEY.motor.gear_mesh_loss),
             "{msg}"
         );
     }
