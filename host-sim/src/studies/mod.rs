@@ -28,6 +28,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use crate::error::SimError;
 
 pub mod calibrate;
+pub mod claims_table;
 pub mod collision;
 pub mod damage;
 pub mod flight;
