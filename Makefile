@@ -4,7 +4,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 THUMB := thumbv7em-none-eabihf
 
-.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long trials-long
+.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long trials-long claims-table
 
 setup-rust:
 	@command -v rustup >/dev/null || { echo "rustup is required (https://rustup.rs)"; exit 1; }
@@ -88,10 +88,15 @@ long: fuzz-build trials-long
 	      exit $${PIPESTATUS[0]} ) || exit 1; \
 	done
 	HYPOTHESIS_PROFILE=long bash python/ci.sh python/tests/test_hypothesis.py python/tests/test_hypothesis_identify.py
-	# The paper's unknowns fitted to its numbers (docs/paper-comparison.md, "Fitting the
-	# unknowns"): ≈ 400 objective evaluations, 1–2 min.
+	$(MAKE) claims-table
+
+# The fit of the paper's unknowns, then the whole claims table for the default robot and
+# the fitted set (docs/paper-comparison.md, "Fitting the unknowns"): the fit ≈ 400
+# objective evaluations (35–80 s), the table ≈ 1 s (release).
+claims-table: setup-rust
 	mkdir -p out
 	$(CARGO) run --release -p dsa-sim --example fit_unknowns -- --max-evals 400 --out out/unknowns_fit.json
+	$(CARGO) run --release -p dsa-sim --example claims_table -- --fitted out/unknowns_fit.json --out out/claims_table.md
 
 test: fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test fuzz-smoke
 	@echo "make test: all checks passed"

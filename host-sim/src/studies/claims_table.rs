@@ -166,9 +166,9 @@ pub fn nominal(sc: &ClaimScenarios, u: &Unknowns, total_g_mm2: f64) -> Result<(f
 
 /// The synchronous drive's later impacts against its first, obstacle at φ* = 0 (Fig. 4B):
 /// the mean of the filtered-force peaks in the analysis window over the first peak after
-/// the obstacle is in place. Peaks: local maxima of the FIR-filtered force above 10 % of
-/// its maximum.
-fn later_impact_ratio(collision: &Scenario) -> Result<f64, SimError> {
+/// the obstacle is in place. Peaks: local maxima of the force above 10 % of its maximum.
+/// Returns (FIR-filtered sensor force, unfiltered period-mean force).
+fn later_impact_ratio(collision: &Scenario) -> Result<(f64, f64), SimError> {
     let mut free = collision.clone();
     free.edit(|p| {
         p.obstacle.mode = ObstacleMode::None;
@@ -191,21 +191,25 @@ fn later_impact_ratio(collision: &Scenario) -> Result<f64, SimError> {
             progress: None,
         },
     )?;
-    let (t, f) = (&run.trace.t, &run.load.force_n);
-    let fmax = f.iter().copied().fold(0.0, f64::max);
     let p = s.params();
-    let win = p.sim.duration_s - p.sim.analysis_window_s;
+    let ratio = |f: &[f64]| ratio_of_peaks(&run.trace.t, f, p.obstacle.t_on_s, p.sim.duration_s - p.sim.analysis_window_s);
+    Ok((ratio(&run.load.force_n), ratio(&run.load.force_raw_n)))
+}
+
+/// Mean of the peaks of `f` after `win` over the first peak after `t_on` (NaN if none).
+fn ratio_of_peaks(t: &[f64], f: &[f64], t_on: f64, win: f64) -> f64 {
+    let fmax = f.iter().copied().fold(0.0, f64::max);
     let peaks: Vec<(f64, f64)> = (1..f.len().saturating_sub(1))
         .filter(|&i| f[i] > 0.1 * fmax && f[i] >= f[i - 1] && f[i] > f[i + 1])
         .map(|i| (t[i], f[i]))
-        .filter(|(ti, _)| *ti >= p.obstacle.t_on_s)
+        .filter(|(ti, _)| *ti >= t_on)
         .collect();
     let first = peaks.first().map_or(f64::NAN, |x| x.1);
     let later: Vec<f64> = peaks.iter().filter(|x| x.0 >= win).map(|x| x.1).collect();
     if later.is_empty() {
-        return Ok(f64::NAN);
+        return f64::NAN;
     }
-    Ok(later.iter().sum::<f64>() / later.len() as f64 / first)
+    later.iter().sum::<f64>() / later.len() as f64 / first
 }
 
 /// The scenario of the linear-threshold check (as `tests/common`): the ideal averaged
@@ -411,13 +415,20 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
             Kind::AtLeast,
         ));
     }
-    let later = wing(&sc.claims.collision)
+    let (later, later_raw) = wing(&sc.claims.collision)
         .and_then(|s| later_impact_ratio(&s))
-        .unwrap_or(nan);
+        .unwrap_or((nan, nan));
     rows.push(row(
-        "Fig. 4B: sync later impacts / first impact at 0°",
+        "Fig. 4B: sync later impacts / first impact at 0° (sensor, FIR)",
         0.8,
         later,
+        0.1,
+        Kind::Near,
+    ));
+    rows.push(row(
+        "Fig. 4B: the same on the unfiltered period-mean force",
+        0.8,
+        later_raw,
         0.1,
         Kind::Near,
     ));
