@@ -29,7 +29,11 @@ fn default_nominal_row_is_the_cli_run() {
         ])
         .output()
         .expect("run dsa-sim");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON summary");
     let cli_f = v["frequency_hz"].as_f64().expect("frequency");
     let cli_a = v["amplitude_deg"].as_f64().expect("amplitude");
@@ -48,5 +52,8 @@ fn default_nominal_row_is_the_cli_run() {
     assert_eq!(a.to_bits(), cli_a.to_bits(), "{a} vs {cli_a}");
     // And it is the paper's nominal point within tests/nominal.rs's bounds (22 ± 1 Hz,
     // 68 ± 5°), so the row is a meaningful one.
-    assert!((f - 22.0).abs() <= 1.0 && (a - 68.0).abs() <= 5.0, "{f} {a}");
+    assert!(
+        (f - 22.0).abs() <= 1.0 && (a - 68.0).abs() <= 5.0,
+        "{f} {a}"
+    );
 }

@@ -160,7 +160,11 @@ fn fa(s: &Summary) -> (f64, f64) {
 /// The nominal point of `u`: (frequency Hz, half amplitude °) of the nominal scenario
 /// with the set applied — the same run as `dsa-sim run scenarios/nominal.toml` for the
 /// default robot.
-pub fn nominal(sc: &ClaimScenarios, u: &Unknowns, total_g_mm2: f64) -> Result<(f64, f64), SimError> {
+pub fn nominal(
+    sc: &ClaimScenarios,
+    u: &Unknowns,
+    total_g_mm2: f64,
+) -> Result<(f64, f64), SimError> {
     Ok(fa(&summarize(&u.apply(&sc.nominal, total_g_mm2)?)?))
 }
 
@@ -192,7 +196,14 @@ fn later_impact_ratio(collision: &Scenario) -> Result<(f64, f64), SimError> {
         },
     )?;
     let p = s.params();
-    let ratio = |f: &[f64]| ratio_of_peaks(&run.trace.t, f, p.obstacle.t_on_s, p.sim.duration_s - p.sim.analysis_window_s);
+    let ratio = |f: &[f64]| {
+        ratio_of_peaks(
+            &run.trace.t,
+            f,
+            p.obstacle.t_on_s,
+            p.sim.duration_s - p.sim.analysis_window_s,
+        )
+    };
     Ok((ratio(&run.load.force_n), ratio(&run.load.force_raw_n)))
 }
 
@@ -254,7 +265,13 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
         let i_m = s.params().motor.inertia_g_mm2 * 1e-9;
         (s.wing().stiffness / i_m).sqrt() / std::f64::consts::TAU
     });
-    rows.push(row("motor-only resonance √(k/I_m) (Hz)", 24.1, motor_hz, 0.5, Kind::Near));
+    rows.push(row(
+        "motor-only resonance √(k/I_m) (Hz)",
+        24.1,
+        motor_hz,
+        0.5,
+        Kind::Near,
+    ));
 
     // Eq. 3 with damping, bracketed in the time domain at r3 = 60.
     let bracket = (|| -> Result<bool, SimError> {
@@ -355,11 +372,24 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
             .and_then(|b| b.get(i)?.frequency_hz)
             .unwrap_or(nan)
     };
-    rows.push(row("Fig. 3F: beam 612 g·mm² frequency (Hz)", 23.0, beam_f(0), 1.0, Kind::Near));
-    rows.push(row("Fig. 3F: beam 854 g·mm² frequency (Hz)", 20.5, beam_f(2), 1.0, Kind::Near));
-    let grows = beams
-        .as_ref()
-        .map(|b| b.windows(2).all(|w| w[1].amplitude_deg > w[0].amplitude_deg));
+    rows.push(row(
+        "Fig. 3F: beam 612 g·mm² frequency (Hz)",
+        23.0,
+        beam_f(0),
+        1.0,
+        Kind::Near,
+    ));
+    rows.push(row(
+        "Fig. 3F: beam 854 g·mm² frequency (Hz)",
+        20.5,
+        beam_f(2),
+        1.0,
+        Kind::Near,
+    ));
+    let grows = beams.as_ref().map(|b| {
+        b.windows(2)
+            .all(|w| w[1].amplitude_deg > w[0].amplitude_deg)
+    });
     rows.push(row(
         "Fig. 3F: amplitude grows with inertia",
         1.0,
@@ -380,7 +410,13 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
         (Some(s), Some(d)) => s.mean_force_n / d.mean_force_n,
         _ => nan,
     };
-    rows.push(row("Fig. 4C: sync/dSA mean force at 0°", 3.0, ratio0, 0.5, Kind::AtLeast));
+    rows.push(row(
+        "Fig. 4C: sync/dSA mean force at 0°",
+        3.0,
+        ratio0,
+        0.5,
+        Kind::AtLeast,
+    ));
     rows.push(row(
         "Fig. 4B: past neutral (−22.5°) dSA stops, sync keeps pushing",
         1.0,
@@ -481,7 +517,10 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
     ));
     let between = ir.as_ref().map(|p| {
         p.iter().all(|x| {
-            let (a, b) = (x.uncoupled.left.frequency_hz, x.uncoupled.right.frequency_hz);
+            let (a, b) = (
+                x.uncoupled.left.frequency_hz,
+                x.uncoupled.right.frequency_hz,
+            );
             let f = x.coupled.left.frequency_hz;
             f > a.min(b) && f < a.max(b)
         })
