@@ -15,8 +15,9 @@
 //!   frequency at μ = 250 against the experiment's 19.5 Hz;
 //! - Fig. 3D: the first oscillating point of the r3 sweep of `tests/sweeps.rs`, ≈ 17 Hz,
 //!   the frequency monotone, the amplitude still growing from r3 = 60 to 100;
-//! - Fig. 3F: the inertial beam at 612 and 854 g·mm² against the paper's 23 and 20.5 Hz,
-//!   the amplitude growing with inertia;
+//! - Fig. 3F: the inertial beam's frequency at 612 and 854 g·mm² against the paper's
+//!   resonances there, 23 and 20.5 Hz (the emergent frequency "slightly above"), the
+//!   amplitude growing with inertia;
 //! - Fig. 4: the force ratio at φ* = 0 (> 3), dSA stopped and sync not at −22.5°, the dSA
 //!   frequency rise from free to 22.5° (paper 21.4 → 23.5 Hz, +2.1 Hz), the Fig. 4D
 //!   amplitude-loss ordering at 45° and 22.5° (sync loss − dSA loss; issue 12 reads the
@@ -24,7 +25,8 @@
 //!   impacts against its first at φ* = 0 (paper ≈ 80 %, Fig. 4B text);
 //! - Fig. 5D–F: coupled pair converges to 180°, uncoupled keeps 60°;
 //! - Fig. 5G,H: uncoupled beam frequency ratio f1(0.88)/f1(1.23), paper 22.9/20.2, and the
-//!   coupled frequency between the uncoupled ones.
+//!   coupled frequency between the uncoupled ones, and the amplitude redistribution (the
+//!   lighter wing's coupled amplitude below its uncoupled one, the heavier's not below).
 //!
 //! # Applying a set
 //!
@@ -373,14 +375,14 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
             .unwrap_or(nan)
     };
     rows.push(row(
-        "Fig. 3F: beam 612 g·mm² frequency (Hz)",
+        "Fig. 3F: beam 612 g·mm² frequency, paper resonance 23 Hz, emergent slightly above (Hz)",
         23.0,
         beam_f(0),
         1.0,
         Kind::Near,
     ));
     rows.push(row(
-        "Fig. 3F: beam 854 g·mm² frequency (Hz)",
+        "Fig. 3F: beam 854 g·mm² frequency, paper resonance 20.5 Hz, emergent slightly above (Hz)",
         20.5,
         beam_f(2),
         1.0,
@@ -529,6 +531,25 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
         "Fig. 5G: coupled frequency between the uncoupled ones",
         1.0,
         holds(between),
+        1.0,
+        Kind::Holds,
+    ));
+    let redistributed = ir.as_ref().map(|p| {
+        p.iter().all(|x| {
+            let (u, c) = (&x.uncoupled, &x.coupled);
+            let (light_u, light_c, heavy_u, heavy_c) = if x.inertia_ratio < 1.0 {
+                (&u.left, &c.left, &u.right, &c.right)
+            } else {
+                (&u.right, &c.right, &u.left, &c.left)
+            };
+            light_c.amplitude_deg < light_u.amplitude_deg
+                && heavy_c.amplitude_deg >= heavy_u.amplitude_deg
+        })
+    });
+    rows.push(row(
+        "Fig. 5H: lighter wing loses amplitude when coupled, heavier does not",
+        1.0,
+        holds(redistributed),
         1.0,
         Kind::Holds,
     ));
