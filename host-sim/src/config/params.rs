@@ -20,7 +20,7 @@
 //! assert_eq!(p.estimator.blanking_us, 20.0);
 //! assert_eq!(Si::of(&p).estimator.blanking, 20.0 * 1e-6);
 //! assert_eq!(KEY.dsa.r3_per_s, "dsa.r3_per_s");
-//! assert_eq!(KEYS.len(), 159);
+//! assert_eq!(KEYS.len(), 162);
 //! ```
 
 use dsa_core::controller::Mode;
@@ -580,6 +580,12 @@ declare_keys! {
             "6-DoF body steps per PWM period, under the period's forces (the dt-halving check)";
         catch_holds: choice CatchHolds = "body_and_wings", choice::<CatchHolds>() => catch_holds,
             "what the catch.* event holds in flight: the body and both wings, or the body alone";
+        tether_g_per_m: real f64 = 0.0, real(0.0, 1e4) => tether_density * MILLI,
+            "flight tether's linear density, hanging vertically from its attach point to the floor (0: untethered; paper Methods: 4 × 39 AWG, ≈ 0.25 g/m; docs/freeflight.md \"Open-air attitude\")";
+        tether_stiffness_mn_per_mm: real f64 = 0.0, real(0.0, 1e4) => tether_stiffness,
+            "flight tether's pull per height of its attach point above the floor, beyond its weight (0: a limp wire; the trackway's value is 0.25)";
+        tether_attach_mm: real f64 = -100.0, real(-10_000.0, 10_000.0) => tether_attach * MILLI,
+            "where the tether leaves the body, along body z from the chassis centre (−100: the spine's lower end)";
     }
     /// The randomised releases of `dsa-sim trials` (paper Fig. 7F–H; docs/freeflight.md
     /// "Trials"): trial `i` of seed `sim.seed` draws its release from these spreads.

@@ -466,6 +466,10 @@ fn fly<P: Plant>(
     });
     let mass = af.body.mass;
     let gravity = Vector3::new(0.0, 0.0, -mass * G);
+    // The flight tether (off at its defaults): its pull per height of the attach point and
+    // the attach point from the centre of mass (body frame).
+    let tether_pull = f.tether_density * G + f.tether_stiffness;
+    let tether_arm = Vector3::new(0.0, 0.0, f.tether_attach - af.body.centre_of_mass.z);
     let tilt0 = UnitQuaternion::from_euler_angles(release.roll_rad, release.pitch_rad, 0.0);
     // Standing on the floor: the lowest point (the lower damper's edge; with a cage its
     // contact capsule's end sphere) just touches it.
@@ -583,8 +587,13 @@ fn fly<P: Plant>(
             st = BodyState::at_rest(if k < k_release { start } else { held_at });
             yaw_accel = 0.0;
         } else {
-            let force = rot * (f_l + f_r + f_d) + gravity + pole_f[0] + pole_f[1];
-            let torque = t_l + t_r + t_d + rot.inverse() * pole_t;
+            let mut force = rot * (f_l + f_r + f_d) + gravity + pole_f[0] + pole_f[1];
+            let mut torque = t_l + t_r + t_d + rot.inverse() * pole_t;
+            if tether_pull > 0.0 {
+                let (tf, tt) = tether_load(&st.pose, &tether_arm, tether_pull);
+                force += tf;
+                torque += tt;
+            }
             let wz = st.omega.z;
             // The body's own contact with the poles and the floor is stiff (a 40 N/mm
             // penalty on a 5 g body with ≈ 3e-6 kg·m² at up to 120 mm: modes up to
@@ -750,6 +759,23 @@ struct Recording {
     wing_torque: Vec<Vector3<f64>>,
     pole: Vec<[Vector3<f64>; 2]>,
     contact: Vec<Vector3<f64>>,
+}
+
+/// The flight tether's load on the body at `pose`: a wire hanging vertically from the
+/// attach point `arm` (body frame, from the centre of mass) to the floor, pulling down with
+/// `pull` (N/m: `λ g` of its weight plus any stiffness) times the attach point's height
+/// above the floor. Returns the force (world, N) and its torque about the centre of mass
+/// (body frame, N·m). With the attach point below the centre of mass the torque turns the
+/// body back upright: a pendulum of stiffness `pull · z · |arm|` per radian of tilt.
+#[must_use]
+pub fn tether_load(
+    pose: &Isometry3<f64>,
+    arm: &Vector3<f64>,
+    pull: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let at = pose.translation.vector + pose.rotation * arm;
+    let force = Vector3::new(0.0, 0.0, -pull * at.z.max(0.0));
+    (force, arm.cross(&(pose.rotation.inverse() * force)))
 }
 
 /// The open-air floor: an inelastic, sticking floor under the body's lowest point (the
