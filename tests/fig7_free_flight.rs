@@ -4,7 +4,9 @@
 use dsa_sim::config::params::KEY;
 use dsa_sim::plant::body::{pose, BodyState};
 use dsa_sim::sim::RunOptions;
-use dsa_sim::studies::flight::{simulate_flight, Airframe, FlightOutcome, FlightRun, Release};
+use dsa_sim::studies::flight::{
+    simulate_flight, tether_load, Airframe, FlightOutcome, FlightRun, Release,
+};
 use dsa_sim::Scenario;
 use nalgebra::Vector3;
 
@@ -227,4 +229,61 @@ fn dt_halving_and_determinism() {
             serde_json::to_string(&again).unwrap()
         );
     }
+}
+
+// The flight tether's load (docs/freeflight.md "Open-air attitude"), against the statics
+// of a vertical hanging wire: attach point 100 mm below the centre of mass, body's centre
+// of mass 1 m above the floor, pull 2.5 mN per metre of height. Upright: the force is
+// −pull · 0.9 m ẑ and there is no torque. Rolled by 10° about body x: the attach point
+// is at 1 − 0.1 cos 10° m, the force still vertical, and the torque about the centre of
+// mass is |F| · 0.1 m · sin 10° about −x (turning the body back upright), exactly.
+#[test]
+fn tether_pulls_down_and_rights_a_tilted_body() {
+    let arm = Vector3::new(0.0, 0.0, -0.1);
+    let pull = 2.5e-3;
+    let (f, t) = tether_load(&pose(0.0, 0.0, 1.0, 0.0, 0.0, 0.3), &arm, pull);
+    assert!((f - Vector3::new(0.0, 0.0, -pull * 0.9)).norm() < 1e-15, "{f}");
+    assert!(t.norm() < 1e-18, "{t}");
+    let roll = 10f64.to_radians();
+    let (f, t) = tether_load(&pose(0.0, 0.0, 1.0, roll, 0.0, 0.0), &arm, pull);
+    let fz = pull * (1.0 - 0.1 * roll.cos());
+    assert!((f.z + fz).abs() < 1e-15 && f.x == 0.0 && f.y == 0.0, "{f}");
+    let expected = Vector3::new(-fz * 0.1 * roll.sin(), 0.0, 0.0);
+    assert!((t - expected).norm() < 1e-15, "{t} vs {expected}");
+    // On the floor (attach point below it) the tether carries nothing.
+    let (f, _) = tether_load(&pose(0.0, 0.0, 0.05, 0.0, 0.0, 0.0), &arm, pull);
+    assert_eq!(f, Vector3::zeros());
+}
+
+// The tethered open-air flight (docs/freeflight.md "Open-air attitude: what stabilises
+// it"): a 0.25 g/m tether (the paper's 4 × 39 AWG wires) with a 0.1 mN/mm pull hanging
+// from the spine's lower end, 100 mm below the chassis centre. Measured with the CLI
+// (default release): both drives succeed, tilt 6.0° (sync) / 17.8° (dSA), 1 s climb
+// 578 / 581 mm — the paper's ≈ 50 cm; untethered both climb ≈ 2 m and dSA tips over.
+// Asserted: success; tilt < 25°; climb in [400, 800] mm. The control: the same tether
+// attached at the chassis centre (no moment arm; the climb as slow) — dSA tips over, so
+// the stabilising element is the tether's moment below the centre of mass, not the
+// smaller thrust-to-weight.
+#[test]
+fn tether_below_the_centre_of_mass_holds_both_drives_upright() {
+    let tether = [
+        (KEY.flight.tether_g_per_m, "0.25"),
+        (KEY.flight.tether_stiffness_mn_per_mm, "0.1"),
+    ];
+    for drive in ["sync", "async"] {
+        let r = fly(&scenario(drive, &tether), false);
+        let sm = &r.summary;
+        assert_eq!(sm.outcome, FlightOutcome::Success, "{drive}");
+        assert!(sm.max_tilt_deg < 25.0, "{drive}: {}", sm.max_tilt_deg);
+        assert!(
+            (400.0..800.0).contains(&sm.climb_mm_in_1s),
+            "{drive}: {}",
+            sm.climb_mm_in_1s
+        );
+    }
+    let mut at_com = tether.to_vec();
+    at_com.push((KEY.flight.tether_attach_mm, "0"));
+    let r = fly(&scenario("async", &at_com), false);
+    assert_eq!(r.summary.outcome, FlightOutcome::TipOver);
+    assert!(r.summary.climb_mm_in_1s < 800.0, "{}", r.summary.climb_mm_in_1s);
 }
