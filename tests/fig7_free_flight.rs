@@ -242,7 +242,10 @@ fn tether_pulls_down_and_rights_a_tilted_body() {
     let arm = Vector3::new(0.0, 0.0, -0.1);
     let pull = 2.5e-3;
     let (f, t) = tether_load(&pose(0.0, 0.0, 1.0, 0.0, 0.0, 0.3), &arm, pull);
-    assert!((f - Vector3::new(0.0, 0.0, -pull * 0.9)).norm() < 1e-15, "{f}");
+    assert!(
+        (f - Vector3::new(0.0, 0.0, -pull * 0.9)).norm() < 1e-15,
+        "{f}"
+    );
     assert!(t.norm() < 1e-18, "{t}");
     let roll = 10f64.to_radians();
     let (f, t) = tether_load(&pose(0.0, 0.0, 1.0, roll, 0.0, 0.0), &arm, pull);
@@ -285,5 +288,9 @@ fn tether_below_the_centre_of_mass_holds_both_drives_upright() {
     at_com.push((KEY.flight.tether_attach_mm, "0"));
     let r = fly(&scenario("async", &at_com), false);
     assert_eq!(r.summary.outcome, FlightOutcome::TipOver);
-    assert!(r.summary.climb_mm_in_1s < 800.0, "{}", r.summary.climb_mm_in_1s);
+    assert!(
+        r.summary.climb_mm_in_1s < 800.0,
+        "{}",
+        r.summary.climb_mm_in_1s
+    );
 }
