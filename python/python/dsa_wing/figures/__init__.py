@@ -949,7 +949,8 @@ def fig7(
                    label="paper, n = 12" if j == 0 else None)
     a.set_xticks(x, ["dSA", "sync"])
     a.set_xlim(-0.6, 1.6)
-    a.set_ylim(-0.02, 1.02)
+    a.set_ylim(-0.02, 1.4)  # room above 1 for the legend
+    a.set_yticks([0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
     a.set_ylabel("success rate (Wilson 95 %)")
     a.set_title("success: top, 4 s", loc="left", fontsize=10)
     a.legend(fontsize=LEGEND_PT, loc="upper right")
@@ -990,7 +991,7 @@ def fig7(
         axes[2].set_title("F  top view, poles", loc="left", fontsize=10)
     else:
         axes[2].set_title("F  top view (open air)", loc="left", fontsize=10)
-    axes[2].set_aspect("equal", adjustable="datalim")
+    axes[2].set_aspect("equal", adjustable="box")
     axes[2].set_xlabel("x (mm)")
     axes[2].set_ylabel("y (mm)")
     data.update(success_rate=rates, wilson95=wil, paper_rate=paper, paper_wilson95=pwil,
