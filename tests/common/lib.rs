@@ -2,7 +2,7 @@
 //! (the fields are the key names a user would type, `p.dsa.r3_per_s`), so that every test
 //! states its deviations from the default robot.
 
-use dsa_sim::config::params::{AveragedModel, Params, RlCompensationMode};
+use dsa_sim::config::params::Params;
 use dsa_sim::sim::{simulate_with, RunOptions, Summary};
 use dsa_sim::Scenario;
 
@@ -37,23 +37,13 @@ pub fn summary(s: &Scenario) -> Summary {
     }
 }
 
-/// The scenario of the linear-threshold tests: the ideal averaged drive (torque linear in
-/// duty, as in the linearisation), a 16-bit noiseless ADC so that a 0.3° stroke is
-/// resolved, and a start from 0.3° where the quadratic aero drag adds under 2 % to the
-/// linear damping. 4 s runs, growth measured over the last 3 s. The mapper's RL
-/// compensation is off: the ideal drive has no RL rise to compensate (on, it would
-/// lengthen small on-times of a plant that needs no help).
+/// The scenario of the linear-threshold tests on the default robot
+/// ([`dsa_sim::studies::claims_table::threshold_scenario`], the one definition).
+///
+/// # Panics
+/// If `mu` or `r3` is outside its key's range.
 #[must_use]
 pub fn threshold_scenario(mu: f64, r3: f64) -> Scenario {
-    scenario(|p| {
-        p.dsa.mu = mu;
-        p.dsa.r3_per_s = r3;
-        p.sim.averaged_model = AveragedModel::Ideal;
-        p.mapper.rl_compensation = RlCompensationMode::Off;
-        p.adc.bits = 16;
-        p.adc.noise_mv = 0.0;
-        p.sim.initial_phi_deg = 0.3;
-        p.sim.duration_s = 4.0;
-        p.sim.analysis_window_s = 3.0;
-    })
+    dsa_sim::studies::claims_table::threshold_scenario(&Scenario::defaults(), mu, r3)
+        .unwrap_or_else(|e| panic!("threshold scenario: {e}"))
 }

@@ -225,10 +225,17 @@ fn ratio_of_peaks(t: &[f64], f: &[f64], t_on: f64, win: f64) -> f64 {
     later.iter().sum::<f64>() / later.len() as f64 / first
 }
 
-/// The scenario of the linear-threshold check (as `tests/common`): the ideal averaged
-/// drive, RL compensation off, a 16-bit noiseless ADC, a 0.3° start, 4 s with the growth
-/// over the last 3 s.
-fn threshold_scenario(nominal: &Scenario, mu: f64, r3: f64) -> Result<Scenario, SimError> {
+/// The scenario of the linear-threshold check (`tests/threshold.rs` and the Eq. 3 row):
+/// `nominal` with the ideal averaged drive (torque linear in duty, as in the
+/// linearisation), a 16-bit noiseless ADC so that a 0.3° stroke is resolved, and a start
+/// from 0.3° where the quadratic aero drag adds under 2 % to the linear damping. 4 s runs,
+/// growth measured over the last 3 s. The mapper's RL compensation is off: the ideal drive
+/// has no RL rise to compensate (on, it would lengthen small on-times of a plant that
+/// needs no help).
+///
+/// # Errors
+/// If `mu` or `r3` is outside its key's range.
+pub fn threshold_scenario(nominal: &Scenario, mu: f64, r3: f64) -> Result<Scenario, SimError> {
     let mut s = nominal.clone();
     s.edit(|p| {
         p.dsa.mu = mu;
