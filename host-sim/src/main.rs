@@ -745,23 +745,37 @@ fn cmd_pole_strike(a: PoleStrikeArgs) -> CmdResult {
     Ok(())
 }
 
-fn cmd_pair(a: PairArgs) -> CmdResult {
-    check_out(
-        a.out.as_deref(),
-        Partial::Appended,
-        &[a.s.scenario.as_deref()],
-    )?;
-    let sc = a.s.load()?;
-    let r = dsa_sim::studies::pair::simulate_pair(
+/// The shape `pair`, `trackway` and `fly` share: check that `mcap` may be written (before
+/// anything runs), load the scenario, simulate it (recording the traces only when an MCAP
+/// is asked for) and write the MCAP atomically.
+fn simulate_and_log<R>(
+    s: &ScenarioArgs,
+    mcap: Option<&Path>,
+    simulate: impl FnOnce(&dsa_sim::Scenario, &RunOptions) -> Result<R, SimError>,
+    write: fn(&R, &Path) -> Result<(), SimError>,
+) -> Result<R, Failure> {
+    check_out(mcap, Partial::Appended, &[s.scenario.as_deref()])?;
+    let sc = s.load()?;
+    let r = simulate(
         &sc,
         &RunOptions {
-            record: a.out.is_some(),
+            record: mcap.is_some(),
             progress: None,
         },
     )?;
-    if let Some(path) = &a.out {
-        dsa_sim::io::mcap_out::write_pair_mcap(&r, path)?;
+    if let Some(path) = mcap {
+        write(&r, path)?;
     }
+    Ok(r)
+}
+
+fn cmd_pair(a: PairArgs) -> CmdResult {
+    let r = simulate_and_log(
+        &a.s,
+        a.out.as_deref(),
+        dsa_sim::studies::pair::simulate_pair,
+        dsa_sim::io::mcap_out::write_pair_mcap,
+    )?;
     if a.json {
         print_json(&r.summary, SimError::Request)
     } else {
@@ -770,22 +784,12 @@ fn cmd_pair(a: PairArgs) -> CmdResult {
 }
 
 fn cmd_trackway(a: TrackwayArgs) -> CmdResult {
-    check_out(
+    let r = simulate_and_log(
+        &a.s,
         a.out.as_deref(),
-        Partial::Appended,
-        &[a.s.scenario.as_deref()],
+        dsa_sim::studies::trackway::simulate_trackway,
+        dsa_sim::io::mcap_out::write_trackway_mcap,
     )?;
-    let sc = a.s.load()?;
-    let r = dsa_sim::studies::trackway::simulate_trackway(
-        &sc,
-        &RunOptions {
-            record: a.out.is_some(),
-            progress: None,
-        },
-    )?;
-    if let Some(path) = &a.out {
-        dsa_sim::io::mcap_out::write_trackway_mcap(&r, path)?;
-    }
     if a.json {
         return print_json(&r.summary, SimError::Request);
     }
@@ -827,12 +831,6 @@ fn cmd_trackway(a: TrackwayArgs) -> CmdResult {
 }
 
 fn cmd_fly(a: FlyArgs) -> CmdResult {
-    check_out(
-        a.mcap.as_deref(),
-        Partial::Appended,
-        &[a.s.scenario.as_deref()],
-    )?;
-    let sc = a.s.load()?;
     let release = dsa_sim::studies::flight::Release {
         x_m: a.x_mm * 1e-3,
         y_m: a.y_mm * 1e-3,
@@ -840,17 +838,12 @@ fn cmd_fly(a: FlyArgs) -> CmdResult {
         roll_rad: a.roll_deg.to_radians(),
         pitch_rad: a.pitch_deg.to_radians(),
     };
-    let r = dsa_sim::studies::flight::simulate_flight(
-        &sc,
-        &release,
-        &RunOptions {
-            record: a.mcap.is_some(),
-            progress: None,
-        },
+    let r = simulate_and_log(
+        &a.s,
+        a.mcap.as_deref(),
+        |sc, opts| dsa_sim::studies::flight::simulate_flight(sc, &release, opts),
+        dsa_sim::io::mcap_out::write_flight_mcap,
     )?;
-    if let Some(path) = &a.mcap {
-        dsa_sim::io::mcap_out::write_flight_mcap(&r, path)?;
-    }
     if a.json {
         return print_json(&r.summary, SimError::Request);
     }

@@ -2,6 +2,8 @@
 
 use dsa_sim::config::keys::Kind;
 use dsa_sim::Value;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
 
@@ -172,4 +174,21 @@ pub fn threads_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
     dsa_sim::io::limits::check_threads("threads", Some(n))
         .map_err(|e| crate::errors::to_py(py, e))?;
     Ok(Some(n))
+}
+
+/// A read-only 1-D numpy array of `v` (the arrays a run hands out are views of its record).
+pub fn frozen_array<'py, T: numpy::Element>(
+    py: Python<'py>,
+    v: &[T],
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = PyArray1::from_slice(py, v);
+    a.getattr("flags")?.setattr("writeable", false)?;
+    Ok(a.into_any())
+}
+
+/// A read-only `(n, 2)` numpy array of per-wing pairs `(left, right)`.
+pub fn frozen_pairs<'py>(py: Python<'py>, v: &[[f64; 2]]) -> PyResult<Bound<'py, PyAny>> {
+    let a = Array2::from_shape_fn((v.len(), 2), |(i, j)| v[i][j]).into_pyarray(py);
+    a.getattr("flags")?.setattr("writeable", false)?;
+    Ok(a.into_any())
 }

@@ -5,12 +5,10 @@
 use std::path::PathBuf;
 
 use dsa_sim::studies::pair::{simulate_pair as sim_pair, PairRun as SimPairRun};
-use numpy::ndarray::Array2;
-use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::to_py_plain;
+use crate::convert::{frozen_pairs, to_py_plain};
 use crate::errors::IntoPyResult;
 use crate::run::Run;
 use crate::scenario::Scenario;
@@ -30,19 +28,13 @@ pub struct PairRun {
     torque: Py<PyAny>,
 }
 
-fn pairs<'py>(py: Python<'py>, v: &[[f64; 2]]) -> PyResult<Bound<'py, PyAny>> {
-    let a = Array2::from_shape_fn((v.len(), 2), |(i, j)| v[i][j]).into_pyarray(py);
-    a.getattr("flags")?.setattr("writeable", false)?;
-    Ok(a.into_any())
-}
-
 impl PairRun {
     fn new(py: Python<'_>, run: SimPairRun) -> PyResult<PairRun> {
         Ok(PairRun {
             left: Py::new(py, Run::new(py, run.left.clone())?)?,
             right: Py::new(py, Run::new(py, run.right.clone())?)?,
-            stretch: pairs(py, &run.stretch_m)?.unbind(),
-            torque: pairs(py, &run.string_torque_n_m)?.unbind(),
+            stretch: frozen_pairs(py, &run.stretch_m)?.unbind(),
+            torque: frozen_pairs(py, &run.string_torque_n_m)?.unbind(),
             run,
         })
     }

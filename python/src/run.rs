@@ -5,11 +5,10 @@ use std::path::PathBuf;
 use dsa_sim::sim::simulate_with;
 use dsa_sim::sim::trace::ColumnValues;
 use dsa_sim::Trace;
-use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::to_py_plain;
+use crate::convert::{frozen_array, to_py_plain};
 use crate::errors::IntoPyResult;
 use crate::scenario::Scenario;
 
@@ -40,12 +39,6 @@ pub struct Run {
     arrays: Py<PyDict>,
     samples: Py<PyDict>,
     load: Py<PyDict>,
-}
-
-fn frozen_array<'py, T: numpy::Element>(py: Python<'py>, v: &[T]) -> PyResult<Bound<'py, PyAny>> {
-    let a = PyArray1::from_slice(py, v);
-    a.getattr("flags")?.setattr("writeable", false)?;
-    Ok(a.into_any())
 }
 
 /// A read-only numpy array of a column, in its element type.

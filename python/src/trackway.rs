@@ -5,11 +5,9 @@
 use std::path::PathBuf;
 
 use dsa_sim::studies::trackway::{simulate_trackway as sim_trackway, TrackwayRun as SimRun};
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 
-use crate::convert::to_py_plain;
+use crate::convert::{frozen_array, frozen_pairs, to_py_plain};
 use crate::errors::IntoPyResult;
 use crate::run::Run;
 use crate::scenario::Scenario;
@@ -29,32 +27,15 @@ pub struct TrackwayRun {
     pitch: Py<PyAny>,
 }
 
-fn readonly<'py>(a: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    a.getattr("flags")?.setattr("writeable", false)?;
-    Ok(a)
-}
-
-fn pairs<'py>(py: Python<'py>, v: &[[f64; 2]]) -> PyResult<Bound<'py, PyAny>> {
-    readonly(
-        Array2::from_shape_fn((v.len(), 2), |(i, j)| v[i][j])
-            .into_pyarray(py)
-            .into_any(),
-    )
-}
-
-fn column<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyAny>> {
-    readonly(PyArray1::from_slice(py, v).into_any())
-}
-
 impl TrackwayRun {
     fn new(py: Python<'_>, run: SimRun) -> PyResult<TrackwayRun> {
         Ok(TrackwayRun {
             left: Py::new(py, Run::new(py, run.left.clone())?)?,
             right: Py::new(py, Run::new(py, run.right.clone())?)?,
-            t: column(py, &run.t_s)?.unbind(),
-            height: column(py, &run.height_m)?.unbind(),
-            lift: pairs(py, &run.lift_n)?.unbind(),
-            pitch: pairs(py, &run.pitch_rad)?.unbind(),
+            t: frozen_array(py, &run.t_s)?.unbind(),
+            height: frozen_array(py, &run.height_m)?.unbind(),
+            lift: frozen_pairs(py, &run.lift_n)?.unbind(),
+            pitch: frozen_pairs(py, &run.pitch_rad)?.unbind(),
             run,
         })
     }

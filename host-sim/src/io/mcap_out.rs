@@ -456,11 +456,7 @@ pub fn write_mcap(run: &Run, path: &Path) -> Result<(), SimError> {
 pub fn write_pair_mcap(run: &PairRun, path: &Path) -> Result<(), SimError> {
     write_atomic_with(path, Partial::Appended, |tmp| {
         let mut w = open(tmp)?;
-        let summary =
-            serde_json::to_string(&run.summary).map_err(|e| SimError::Mcap(e.to_string()))?;
-        write_meta(&mut w, &run.scenario, summary)?;
-        write_wing(&mut w, &run.left, "left")?;
-        write_wing(&mut w, &run.right, "right")?;
+        write_two_wings(&mut w, &run.scenario, &run.summary, [&run.left, &run.right])?;
         if run.summary.coupled {
             let cid = json_channel(
                 &mut w,
@@ -496,14 +492,8 @@ pub const BODY_FIELDS: &[&str] = BodyMsg::FIELDS;
 pub fn write_trackway_mcap(run: &TrackwayRun, path: &Path) -> Result<(), SimError> {
     write_atomic_with(path, Partial::Appended, |tmp| {
         let mut w = open(tmp)?;
-        let summary =
-            serde_json::to_string(&run.summary).map_err(|e| SimError::Mcap(e.to_string()))?;
-        write_meta(&mut w, &run.scenario, summary)?;
-        write_wing(&mut w, &run.left, "left")?;
-        write_wing(&mut w, &run.right, "right")?;
-        let group = format!("dsa_wing.{}", AeroMsg::GROUP);
-        let al = json_channel(&mut w, &group, "/left/aero", AeroMsg::FIELDS, &[])?;
-        let ar = json_channel(&mut w, &group, "/right/aero", AeroMsg::FIELDS, &[])?;
+        write_two_wings(&mut w, &run.scenario, &run.summary, [&run.left, &run.right])?;
+        let aero = aero_channels(&mut w)?;
         let bid = json_channel(
             &mut w,
             &format!("dsa_wing.{}", BodyMsg::GROUP),
@@ -515,13 +505,7 @@ pub fn write_trackway_mcap(run: &TrackwayRun, path: &Path) -> Result<(), SimErro
         for (k, t) in run.t_s.iter().enumerate() {
             let (lift, pitch) = (run.lift_n[k], run.pitch_rad[k]);
             let seq = k as u32;
-            for (j, cid) in [al, ar].into_iter().enumerate() {
-                let msg = AeroMsg {
-                    lift_mn: lift[j] * 1e3,
-                    pitch_deg: to_deg(pitch[j]),
-                };
-                out.put(&mut w, cid, seq, *t, &msg)?;
-            }
+            out.put_aero(&mut w, aero, seq, *t, lift, pitch)?;
             let msg = BodyMsg {
                 height_mm: run.height_m[k] * 1e3,
                 lift_mn: (lift[0] + lift[1]) * 1e3,
@@ -576,14 +560,8 @@ struct FrameTransform {
 pub fn write_flight_mcap(run: &FlightRun, path: &Path) -> Result<(), SimError> {
     write_atomic_with(path, Partial::Appended, |tmp| {
         let mut w = open(tmp)?;
-        let summary =
-            serde_json::to_string(&run.summary).map_err(|e| SimError::Mcap(e.to_string()))?;
-        write_meta(&mut w, &run.scenario, summary)?;
-        write_wing(&mut w, &run.left, "left")?;
-        write_wing(&mut w, &run.right, "right")?;
-        let group = format!("dsa_wing.{}", AeroMsg::GROUP);
-        let al = json_channel(&mut w, &group, "/left/aero", AeroMsg::FIELDS, &[])?;
-        let ar = json_channel(&mut w, &group, "/right/aero", AeroMsg::FIELDS, &[])?;
+        write_two_wings(&mut w, &run.scenario, &run.summary, [&run.left, &run.right])?;
+        let aero = aero_channels(&mut w)?;
         let bid = json_channel(
             &mut w,
             &format!("dsa_wing.{}", FlightBodyMsg::GROUP),
@@ -606,13 +584,7 @@ pub fn write_flight_mcap(run: &FlightRun, path: &Path) -> Result<(), SimError> {
         for (k, t) in run.t_s.iter().enumerate() {
             let (lift, pitch) = (run.lift_n[k], run.pitch_rad[k]);
             let seq = k as u32;
-            for (j, cid) in [al, ar].into_iter().enumerate() {
-                let msg = AeroMsg {
-                    lift_mn: lift[j] * 1e3,
-                    pitch_deg: to_deg(pitch[j]),
-                };
-                out.put(&mut w, cid, seq, *t, &msg)?;
-            }
+            out.put_aero(&mut w, aero, seq, *t, lift, pitch)?;
             let p = run.pose[k];
             let (roll, pitch_b, yaw) = p.rotation.euler_angles();
             let tilt = (p.rotation * nalgebra::Vector3::z())
@@ -709,6 +681,29 @@ pub(crate) fn open(path: &Path) -> Result<McapWriter, SimError> {
     opts.create(BufWriter::new(file)).map_err(mcap_err)
 }
 
+/// The start of every two-wing log (pair, trackway, flight): the scenario and `summary` as
+/// metadata, then each wing's single-wing topics under `/left/...` and `/right/...`.
+fn write_two_wings<S: Serialize>(
+    w: &mut McapWriter,
+    sc: &crate::Scenario,
+    summary: &S,
+    [left, right]: [&Run; 2],
+) -> Result<(), SimError> {
+    let summary = serde_json::to_string(summary).map_err(|e| SimError::Mcap(e.to_string()))?;
+    write_meta(w, sc, summary)?;
+    write_wing(w, left, "left")?;
+    write_wing(w, right, "right")
+}
+
+/// The `/left/aero` and `/right/aero` channels (lift, pitch) of a trackway or a flight.
+fn aero_channels(w: &mut McapWriter) -> Result<[u16; 2], SimError> {
+    let group = format!("dsa_wing.{}", AeroMsg::GROUP);
+    Ok([
+        json_channel(w, &group, "/left/aero", AeroMsg::FIELDS, &[])?,
+        json_channel(w, &group, "/right/aero", AeroMsg::FIELDS, &[])?,
+    ])
+}
+
 fn write_meta(w: &mut McapWriter, sc: &crate::Scenario, summary: String) -> Result<(), SimError> {
     let mut scenario = BTreeMap::new();
     for (k, v) in sc.values() {
@@ -761,6 +756,26 @@ impl Writer {
             &self.buf,
         )
         .map_err(mcap_err)
+    }
+
+    /// Writes one sample of `/left/aero` and `/right/aero` (`lift` N, `pitch` rad per wing).
+    fn put_aero(
+        &mut self,
+        w: &mut McapWriter,
+        [left, right]: [u16; 2],
+        sequence: u32,
+        t: f64,
+        lift: [f64; 2],
+        pitch: [f64; 2],
+    ) -> Result<(), SimError> {
+        for (j, cid) in [left, right].into_iter().enumerate() {
+            let msg = AeroMsg {
+                lift_mn: lift[j] * 1e3,
+                pitch_deg: to_deg(pitch[j]),
+            };
+            self.put(w, cid, sequence, t, &msg)?;
+        }
+        Ok(())
     }
 }
 
