@@ -4,7 +4,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 THUMB := thumbv7em-none-eabihf
 
-.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long trials-long freeflight-sensitivity claims-table
+.PHONY: demo test setup-rust fmt-check clippy cargo-test doc-check core-thumb firmware-test python-test bench pil setup-fuzz fuzz-build fuzz-smoke long trials-long freeflight-sensitivity claims-table trials-dt
 
 setup-rust:
 	@command -v rustup >/dev/null || { echo "rustup is required (https://rustup.rs)"; exit 1; }
@@ -76,6 +76,23 @@ trials-long: setup-rust
 	    python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); f=r["failures"]; print("%s %s: %d/%d, Wilson 95 %% [%.3f, %.3f], tip_over %d, sinking %d, escape %d" % (r["scenario"], r["mode"], r["successes"], r["n"], r["wilson95"][0], r["wilson95"][1], f["tip_over"], f["sinking"], f["escape"]))' out/$${name}_$$m.json || exit 1; \
 	done; done
 
+# Fig. 7 dt halving (issue 11): the trials of each Fig. 7 trials scenario and drive again
+# with every step halved (the wing's RK4 250 us instead of 500 us, twice the body
+# substeps; the cage's contact substeps 20 -> 40), the same releases and noise seeds; a
+# Fisher exact test per outcome (scripts/trials_dt_check.py) must find no difference.
+DT_SCENARIOS ?= scenarios/fig7_trials_cage.toml scenarios/fig7_trials_open_air_tethered.toml
+trials-dt: setup-rust
+	$(CARGO) build --release -p dsa-sim --bin dsa-sim
+	@mkdir -p out
+	@files=""; for sc in $(DT_SCENARIOS); do for m in async sync; do \
+	    name=$$(basename $$sc .toml); \
+	    sub=1; grep -q '^layout = "hexagon"' $$sc && sub=20; \
+	    target/release/dsa-sim trials $$sc --mode $$m --n $(TRIALS_N) --seed 1 --json > out/dt_$${name}_$$m.json || exit 1; \
+	    target/release/dsa-sim trials $$sc --mode $$m --n $(TRIALS_N) --seed 1 --json \
+	        --set sim.averaged_step_us=250 --set flight.body_substeps=$$((2 * sub)) > out/dt_$${name}_$${m}_half.json || exit 1; \
+	    files="$$files out/dt_$${name}_$$m.json out/dt_$${name}_$${m}_half.json"; \
+	done; done; python3 scripts/trials_dt_check.py $$files
+
 # Fig. 7 sensitivity (issue 11 item 4): paired cage trials of both drives for one-at-a-time
 # variations about the default robot; out/freeflight-sensitivity.{md,json}
 # (docs/freeflight.md "Sensitivity (cage)" has the table). SENS_N trials per drive and row.
@@ -86,7 +103,7 @@ freeflight-sensitivity: setup-rust
 # The long runs: >= 10^7 inputs per target, one after another (docs/reliability.md has the
 # figures measured on this machine), the long hypothesis profile, the paper-unknowns
 # fit, the Fig. 7 flight trials and the Fig. 7 sensitivity table. Not part of `make test`.
-long: fuzz-build trials-long freeflight-sensitivity
+long: fuzz-build trials-long trials-dt freeflight-sensitivity
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p fuzz/corpus/$$t; \
 	    echo "long: $$t ($(FUZZ_LONG_RUNS) inputs)"; \
