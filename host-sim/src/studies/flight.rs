@@ -145,6 +145,11 @@ pub struct FlightRun {
     /// Both wings' torque on the body about its centre of mass, aerodynamic and inertial
     /// reaction (body frame, N·m; empty unless recorded).
     pub wing_torque_nm: Vec<Vector3<f64>>,
+    /// Each wing's own period: its lift over the period and its stroke state at the
+    /// period's two ends, before the body's motion is applied (`[left, right]`; empty
+    /// unless recorded). With [`wing_load`] this replays the wings' load on the body at
+    /// any imposed body motion ([`crate::studies::hover_modes`]).
+    pub wing_periods: Vec<[WingPeriod; 2]>,
     /// The poles' period-mean force on each wing's robot side `[left, right]` (world, N;
     /// zero without a cage; empty unless recorded).
     pub pole_force_n: Vec<[Vector3<f64>; 2]>,
@@ -157,6 +162,17 @@ pub struct FlightRun {
     pub left: Run,
     /// Right wing.
     pub right: Run,
+}
+
+/// One wing over one PWM period, as the flight loop hands it to [`wing_load`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WingPeriod {
+    /// The wing's own lift over the period: its lift impulse over the period / T (N).
+    pub lift: f64,
+    /// Stroke state at the period's start.
+    pub start: MechState,
+    /// Stroke state at the period's end.
+    pub end: MechState,
 }
 
 /// The robot as the flight loop sees it (SI, body frame: origin at the centre of mass).
@@ -371,8 +387,12 @@ pub fn simulate_flight(
 /// drag change by `½ρS₂C(α)(ω_eff² − ω²)` (the flapping counter-force of a translating
 /// or yawing body, first order in the period); its velocity along the stroke axis tilts the
 /// relative wind ([`StrokeLoad::at`]).
+///
+/// Returns `(force, torque, f_z)` for wing `i` (0 left, 1 right) of `af`, with the wing's
+/// own `lift` (N) over the period from `a0` to `a1`, the body moving at `v_body` (centre
+/// of mass, body frame, m/s) and `omega` (body frame, rad/s).
 #[allow(clippy::too_many_arguments)]
-fn wing_load(
+pub fn wing_load(
     af: &Airframe,
     i: usize,
     qs: &QuasiSteady,
@@ -423,6 +443,26 @@ fn wing_load(
     (f, m + reaction, f.z)
 }
 
+/// The quasi-steady blade-element aerodynamics the flight loop's wing loads use, of a
+/// wing scenario ([`wing_scenarios`]); an error for the lumped wing or the dynamic pitch.
+pub fn flight_aero(ws: &Scenario) -> Result<QuasiSteady, SimError> {
+    match ws.mechanics().aero {
+        Aero::BladeElement(q) => Ok(q),
+        Aero::BladeElementExt(e) if e.pitch.is_none() => Ok(e.qs),
+        Aero::BladeElementExt(_) => Err(SimError::invalid(
+            KEY.wing.pitch_model,
+            "\"dynamic\"",
+            "must be \"quasi_static\" in flight (the flight loop's wing loads use the \
+             quasi-static pitch)",
+        )),
+        Aero::Lumped => Err(SimError::invalid(
+            KEY.wing.model,
+            "\"lumped\"",
+            "must be \"blade_element\"",
+        )),
+    }
+}
+
 #[allow(clippy::too_many_lines)]
 fn fly<P: Plant>(
     s: &Scenario,
@@ -437,25 +477,7 @@ fn fly<P: Plant>(
     let f = s.flight();
     let strings = s.strings();
     let (lm, rm) = (ls.mechanics(), rs.mechanics());
-    let qs = match lm.aero {
-        Aero::BladeElement(q) => q,
-        Aero::BladeElementExt(e) if e.pitch.is_none() => e.qs,
-        Aero::BladeElementExt(_) => {
-            return Err(SimError::invalid(
-                KEY.wing.pitch_model,
-                "\"dynamic\"",
-                "must be \"quasi_static\" in flight (the flight loop's wing loads use the \
-                 quasi-static pitch)",
-            ))
-        }
-        Aero::Lumped => {
-            return Err(SimError::invalid(
-                KEY.wing.model,
-                "\"lumped\"",
-                "must be \"blade_element\"",
-            ))
-        }
-    };
+    let qs = flight_aero(ls)?;
     let mut l = ScenarioLoop::new(ls, lp, opts.record)?;
     let mut r = ScenarioLoop::new(rs, rp, opts.record)?;
     let n = l.n_periods;
@@ -695,6 +717,18 @@ fn fly<P: Plant>(
             rec.pitch.push([lm.pitch(a1.omega), rm.pitch(b1.omega)]);
             rec.damper.push(f_d);
             rec.wing_torque.push(t_l + t_r);
+            rec.wing.push([
+                WingPeriod {
+                    lift: fl,
+                    start: a0,
+                    end: a1,
+                },
+                WingPeriod {
+                    lift: fr,
+                    start: b0,
+                    end: b1,
+                },
+            ]);
             rec.pole.push(pole_f);
             rec.contact.push(contact_f);
         }
@@ -748,6 +782,7 @@ fn fly<P: Plant>(
         pitch_rad: rec.pitch,
         damper_force_n: rec.damper,
         wing_torque_nm: rec.wing_torque,
+        wing_periods: rec.wing,
         pole_force_n: rec.pole,
         body_contact_n: rec.contact,
         release_s: f.release,
@@ -766,6 +801,7 @@ struct Recording {
     pitch: Vec<[f64; 2]>,
     damper: Vec<Vector3<f64>>,
     wing_torque: Vec<Vector3<f64>>,
+    wing: Vec<[WingPeriod; 2]>,
     pole: Vec<[Vector3<f64>; 2]>,
     contact: Vec<Vector3<f64>>,
 }

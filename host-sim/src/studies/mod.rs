@@ -12,6 +12,8 @@
 //! - [`trackway`]: the robot on the vertical trackway, two wings lifting a body (Fig. 6B,E).
 //! - [`trials`]: Monte Carlo flights in the cage, paired between the drives, with Wilson
 //!   intervals (Fig. 7F–H).
+//! - [`hover_modes`]: the open-air hover's attitude modes, linearised from the flight
+//!   model's own loads, against the nonlinear flight (issue 11).
 //! - [`fig7_sensitivity`]: one-at-a-time variations of the cage trials, both drives
 //!   paired: which parameter flips the Fig. 7 contrast (issue 11 item 4).
 //! - [`pole_strike`]: one wing striking a cage pole every stroke, rigid against compliant,
@@ -35,6 +37,7 @@ pub mod collision;
 pub mod damage;
 pub mod fig7_sensitivity;
 pub mod flight;
+pub mod hover_modes;
 pub mod identify;
 pub mod inertia_beam;
 pub mod inertia_ratio;
