@@ -51,10 +51,12 @@ fn print_report(r: &ModeReport) {
         }
         let all: Vec<String> = a.model.eigenvalues().iter().map(eig).collect();
         println!(
-            "{name}: frozen eigenvalues {} | kinematic M_tilt {:+.3e} N m/rad -> {} | nonlinear {:?}: {}",
+            "{name}: frozen eigenvalues {} | kinematic M_tilt {:+.3e} N m/rad -> {} | all unresolved {:+.3e} -> {} | nonlinear {:?}: {}",
             all.join(", "),
             a.kinematic_moment_per_tilt,
             eig(&a.with_kinematics),
+            a.unresolved_moment_per_tilt,
+            eig(&a.with_unresolved),
             a.outcome,
             a.nonlinear.map_or("no fit".to_string(), |f| format!(
                 "growth {:+.2} /s, freq {:.2} rad/s, residual {:.3}, span {:.2}-{:.2} s",
@@ -102,8 +104,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         print_report(&mode_report(&s, &o, tilt_deg.to_radians())?);
         return Ok(());
     }
-    println!("| sail area × | offset mm | wake fraction | stroke plane mm | pitch frozen | roll frozen | roll M_φ (N·m/rad) | roll with kinematics | pitch with kinematics | pitch / roll nonlinear growth (1/s) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| sail area × | offset mm | wake fraction | stroke plane mm | pitch frozen | roll frozen | pitch / roll unresolved M (N·m/rad) | pitch / roll with it | pitch / roll nonlinear growth (1/s) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for scale in [1.0, 2.0, 4.0] {
         for offset in [70.0, 100.0] {
             for wake in [0.25, 1.0] {
@@ -121,12 +123,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         a.nonlinear.map_or("–".to_string(), |f| format!("{:+.2}", f.growth))
                     };
                     println!(
-                        "| {scale} | {offset} | {wake} | {plane} | {} | {} | {:+.2e} | {} | {} | {} / {} |",
+                        "| {scale} | {offset} | {wake} | {plane} | {} | {} | {:+.1e} / {:+.1e} | {} / {} | {} / {} |",
                         eig(&r.pitch.frozen),
                         eig(&r.roll.frozen),
-                        r.roll.kinematic_moment_per_tilt,
-                        eig(&r.roll.with_kinematics),
-                        eig(&r.pitch.with_kinematics),
+                        r.pitch.unresolved_moment_per_tilt,
+                        r.roll.unresolved_moment_per_tilt,
+                        eig(&r.pitch.with_unresolved),
+                        eig(&r.roll.with_unresolved),
                         g(&r.pitch),
                         g(&r.roll)
                     );

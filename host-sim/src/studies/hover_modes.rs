@@ -93,6 +93,8 @@ pub struct HoverSlopes {
     pub thrust: f64,
     /// Mean climb speed over the window (world z, m/s).
     pub climb: f64,
+    /// The body-frame axial speed the slopes are taken about (the window's mean, m/s).
+    pub base_speed: f64,
     /// Both wings' body-z force with the window's stroke kinematics and the body at rest
     /// (N): what a hovering body of these wings would get.
     pub thrust_at_rest: f64,
@@ -133,7 +135,7 @@ pub struct AxisModel {
     /// Moment per tilt rate `M_q` (N·m·s).
     pub moment_per_rate: f64,
     /// Moment per tilt `M_θ` (N·m/rad): zero for the frozen-kinematics slopes; the wings'
-    /// kinematic response measured in a flight ([`kinematic_tilt_moment`]) when set.
+    /// moments measured in a flight ([`unresolved_tilt_moment`]) when set.
     pub moment_per_tilt: f64,
 }
 
@@ -430,6 +432,7 @@ pub fn slopes_of_run(
         dampers,
         thrust,
         climb,
+        base_speed: v_mean.z,
         thrust_at_rest,
         mass: af.body.mass,
         inertia: (j[(0, 0)], j[(1, 1)]),
@@ -484,67 +487,79 @@ pub fn lift_matched(
     Ok((out, chassis))
 }
 
-/// The wings' moment about `axis` that the frozen-kinematics slopes cannot hold, per
-/// radian of tilt, measured in a recorded flight `run` of `s` (N·m/rad): per stroke cycle
-/// (`stroke_periods` periods) after `from_s`, while the tilt stays below `max_tilt`, the
-/// wings' period-mean moment with the recorded stroke kinematics and the body at rest
-/// (its recorded axial speed kept), against the cycle's mean tilt; the least-squares slope
-/// (with an intercept). A tilt-proportional moment here is the wing loops' own response to
-/// the body's motion (their lift splits between left and right): what the frozen slopes
-/// leave out. `None` with fewer than 4 cycles.
-pub fn kinematic_tilt_moment(
+/// The wings' moment about `axis` that the frozen slopes cannot hold, per radian of tilt,
+/// measured in a recorded flight `run` of `s` with the slopes `h` (N·m/rad):
+/// `(kinematic, total)`. Per stroke cycle (`stroke_periods` periods) after `from_s`, while
+/// the tilt stays below `max_tilt`: *kinematic* is the wings' mean moment with the recorded
+/// stroke kinematics and the body at rest (its axial speed kept) — the wing loops' own
+/// response, their lift split between left and right; *total* is the wings' mean moment at
+/// the recorded body motion (what the flight applied) minus the frozen slopes times the
+/// cycle's mean body motion — the kinematic part plus what the body's oscillation within
+/// the stroke (its flapping-frequency yaw, roll and sway) rectifies. Each is the
+/// least-squares slope (with an intercept) against the cycle's mean tilt. `None` with
+/// fewer than 4 cycles.
+pub fn unresolved_tilt_moment(
     s: &Scenario,
     run: &FlightRun,
+    h: &HoverSlopes,
     axis: Axis,
     stroke_periods: usize,
     from_s: f64,
     max_tilt: f64,
-) -> Result<Option<f64>, SimError> {
+) -> Result<Option<(f64, f64)>, SimError> {
     let af = Airframe::of(s)?;
     let (ls, _) = wing_scenarios(s)?;
     let qs = flight_aero(&ls)?;
     let period = s.period_s();
     let tilt = tilt_series(run, axis, 1);
     let row = match axis {
-        Axis::Pitch => 1,
-        Axis::Roll => 0,
+        Axis::Pitch => 4,
+        Axis::Roll => 3,
     };
     let n = stroke_periods.max(1);
     let k0 = ((run.release_s + from_s) / period).round() as usize;
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    let (mut xs, mut kin, mut tot) = (Vec::new(), Vec::new(), Vec::new());
     let mut k = k0;
     while k + n <= run.wing_periods.len() {
-        let (mut th, mut m) = (0.0, 0.0);
+        let (mut th, mut m_rest, mut m_act) = (0.0, 0.0, 0.0);
+        let mut mean = nalgebra::Vector6::zeros();
         for j in k..k + n {
             let rot = run.pose[j].rotation;
-            let vz = (rot.inverse() * run.velocity[j]).z;
-            let base = Vector3::new(0.0, 0.0, vz);
+            let vb = rot.inverse() * run.velocity[j];
+            let w = run.omega[j];
+            let base = Vector3::new(0.0, 0.0, vb.z);
             for (i, wp) in run.wing_periods[j].iter().enumerate() {
-                let (_, t, _) = load(&af, i, &qs, wp, &base, &Vector3::zeros(), period);
-                m += t[row];
+                let (_, t0, _) = load(&af, i, &qs, wp, &base, &Vector3::zeros(), period);
+                let (_, t1, _) = load(&af, i, &qs, wp, &vb, &w, period);
+                m_rest += t0[row - 3];
+                m_act += t1[row - 3];
             }
+            mean += nalgebra::Vector6::new(vb.x, vb.y, vb.z - h.base_speed, w.x, w.y, w.z);
             th += tilt[j];
         }
-        let th = th / n as f64;
+        let c = n as f64;
+        let th = th / c;
         if th.abs() > max_tilt {
             break;
         }
+        let pred = (h.wings * (mean / c))[row];
         xs.push(th);
-        ys.push(m / n as f64);
+        kin.push(m_rest / c);
+        tot.push(m_act / c - pred);
         k += n;
     }
     if xs.len() < 4 {
         return Ok(None);
     }
+    Ok(slope(&xs, &kin).zip(slope(&xs, &tot)))
+}
+
+fn slope(xs: &[f64], ys: &[f64]) -> Option<f64> {
     let c = xs.len() as f64;
     let (mx, my) = (xs.iter().sum::<f64>() / c, ys.iter().sum::<f64>() / c);
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxy: f64 = xs.iter().zip(ys).map(|(x, y)| (x - mx) * (y - my)).sum();
     let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
-    if sxx <= 0.0 {
-        return Ok(None);
-    }
-    // Body-frame moment about x (roll) turns +φ; about y (pitch) +θ.
-    Ok(Some(sxy / sxx))
+    (sxx > 0.0).then(|| sxy / sxx)
 }
 
 /// One tilt axis of a [`ModeReport`].
@@ -555,10 +570,15 @@ pub struct AxisReport {
     /// Its least stable eigenvalue.
     pub frozen: Eigen,
     /// The wings' kinematic moment per tilt measured in the tilted flight
-    /// ([`kinematic_tilt_moment`]; N·m/rad; 0 if it could not be fitted).
+    /// ([`unresolved_tilt_moment`]; N·m/rad; 0 if it could not be fitted).
     pub kinematic_moment_per_tilt: f64,
     /// The least stable eigenvalue with that moment added to the model.
     pub with_kinematics: Eigen,
+    /// All the wings' moment per tilt the frozen slopes leave out, kinematic and rectified
+    /// ([`unresolved_tilt_moment`]; N·m/rad).
+    pub unresolved_moment_per_tilt: f64,
+    /// The least stable eigenvalue with that moment added to the model.
+    pub with_unresolved: Eigen,
     /// The nonlinear flight's fitted tilt mode (`None` if it could not be fitted).
     pub nonlinear: Option<TiltFit>,
     /// Outcome of that flight.
@@ -586,8 +606,8 @@ pub const FIT_MAX_TILT: f64 = 0.5236;
 pub const FIT_FROM_S: f64 = 0.1;
 
 /// The full report of `s`: [`hover_slopes`] of an upright flight, then for each axis a
-/// flight released with `tilt` (rad) about it, its fitted mode ([`fit_tilt_mode`]) and its
-/// kinematic moment ([`kinematic_tilt_moment`]), both over [`FIT_FROM_S`] to
+/// flight released with `tilt` (rad) about it, its fitted mode ([`fit_tilt_mode`]) and the
+/// moments the frozen slopes leave out ([`unresolved_tilt_moment`]), both over [`FIT_FROM_S`] to
 /// [`FIT_MAX_TILT`].
 pub fn mode_report(s: &Scenario, o: &ModeOptions, tilt: f64) -> Result<ModeReport, SimError> {
     if !(tilt.is_finite() && tilt.abs() <= 0.2) {
@@ -613,17 +633,23 @@ pub fn mode_report(s: &Scenario, o: &ModeOptions, tilt: f64) -> Result<ModeRepor
         };
         let run = simulate_flight(s, &rel, &RunOptions::default())?;
         let model = slopes.axis(axis);
-        let m_t = kinematic_tilt_moment(s, &run, axis, stroke, FIT_FROM_S, FIT_MAX_TILT)?
-            .unwrap_or(0.0);
-        let with = AxisModel {
-            moment_per_tilt: m_t,
-            ..model
+        let (m_k, m_t) =
+            unresolved_tilt_moment(s, &run, &slopes, axis, stroke, FIT_FROM_S, FIT_MAX_TILT)?
+                .unwrap_or((0.0, 0.0));
+        let with = |m: f64| {
+            AxisModel {
+                moment_per_tilt: m,
+                ..model
+            }
+            .dominant()
         };
         axes.push(AxisReport {
             model,
             frozen: model.dominant(),
-            kinematic_moment_per_tilt: m_t,
-            with_kinematics: with.dominant(),
+            kinematic_moment_per_tilt: m_k,
+            with_kinematics: with(m_k),
+            unresolved_moment_per_tilt: m_t,
+            with_unresolved: with(m_t),
             nonlinear: fit_tilt_mode(&run, axis, stroke, FIT_FROM_S, FIT_MAX_TILT),
             outcome: run.summary.outcome,
         });
