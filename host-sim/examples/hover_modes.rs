@@ -40,7 +40,11 @@ fn print_report(r: &ModeReport) {
         } else {
             dsa_sim::studies::hover_modes::Axis::Roll
         };
-        for (part, jac) in [("wings", h.wings), ("dampers", h.dampers), ("total", h.total())] {
+        for (part, jac) in [
+            ("wings", h.wings),
+            ("dampers", h.dampers),
+            ("total", h.total()),
+        ] {
             let m = h.axis_of(axis, &jac);
             let (b, s, k) = m.lumped();
             println!(
@@ -120,7 +124,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let c = lift_match(&c)?;
                     let r = mode_report(&c, &o, tilt_deg.to_radians())?;
                     let g = |a: &dsa_sim::studies::hover_modes::AxisReport| {
-                        a.nonlinear.map_or("–".to_string(), |f| format!("{:+.2}", f.growth))
+                        a.nonlinear
+                            .map_or("–".to_string(), |f| format!("{:+.2}", f.growth))
                     };
                     println!(
                         "| {scale} | {offset} | {wake} | {plane} | {} | {} | {:+.1e} / {:+.1e} | {} / {} | {} / {} |",

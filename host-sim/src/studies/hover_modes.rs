@@ -815,6 +815,7 @@ pub fn fit_tilt_mode(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::studies::flight::simulate_flight;
 
     fn model(b: f64, s: f64, k: f64, thrust: f64) -> AxisModel {
         AxisModel {
@@ -829,6 +830,127 @@ mod tests {
             moment_per_rate: -k,
             moment_per_tilt: 0.0,
         }
+    }
+
+    fn open_air(mode: &str, duration_s: f64) -> Scenario {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenarios/fig7_trials_open_air.toml"
+        );
+        let mut s = Scenario::from_toml_file(std::path::Path::new(path)).expect("scenario");
+        let mode = match mode {
+            "sync" => dsa_core::controller::Mode::Sync,
+            _ => dsa_core::controller::Mode::Async,
+        };
+        s.edit(|p| {
+            p.sim.mode = mode;
+            p.flight.duration_s = duration_s;
+        })
+        .expect("edit");
+        s
+    }
+
+    // The dampers' central differences against their closed form: at zero sideways speed
+    // the sail force k u_n with k = ½ρC_N A_s |u| has the slope −½ρC_N A_s |w_i| per damper
+    // (w_i = inflow_i v_i + the body's axial speed, the flow along the sail), and about the
+    // tilt axes −Σ ½ρC_N A_s |w_i| z_i² (plant/dampers.rs module doc). |u| changes only to
+    // second order in the step, (δ/|w|)²/2 ≈ 3e-7 at 1 mm/s on ≈ 1.2 m/s: 1e-6 relative
+    // (measured 8e-8).
+    #[test]
+    fn damper_slopes_are_the_closed_form() {
+        let s = open_air("sync", 0.8);
+        let h = hover_slopes(&s, &ModeOptions::default()).expect("slopes");
+        let d = Airframe::of(&s)
+            .expect("airframe")
+            .dampers
+            .expect("dampers");
+        let (mut b, mut k) = (0.0, 0.0);
+        for dm in [d.upper, d.lower] {
+            let w = (dm.inflow * h.induced_velocity + h.base_speed).abs();
+            let slope = 0.5 * d.air_density * d.normal_coefficient * dm.sail_area * w;
+            b += slope;
+            k += slope * dm.z * dm.z;
+        }
+        let j = h.dampers;
+        for (got, want) in [
+            (j[(0, 0)], -b),
+            (j[(1, 1)], -b),
+            (j[(3, 3)], -k),
+            (j[(4, 4)], -k),
+        ] {
+            assert!((got / want - 1.0).abs() < 1e-6, "{got} vs {want}");
+        }
+        // The flow through the sails is the induced flow plus the climb (> 1 m/s here).
+        assert!(h.base_speed > 1.0, "{}", h.base_speed);
+    }
+
+    // The wings' slopes do not depend on the difference step: halving both steps changes
+    // every slope of the pitch and roll blocks by < 1e-4 of the largest in its row
+    // (central differences of loads that are smooth at these steps; measured ≈ 1e-9).
+    // The thrust at rest is the two wings' lift, near the load cell's 92 mN (1.8 × weight;
+    // docs/physics.md §14: 80–110 mN).
+    #[test]
+    fn wing_slopes_converge_in_the_step() {
+        let s = open_air("sync", 0.8);
+        let run = simulate_flight(&s, &Release::default(), &RunOptions::default()).expect("run");
+        let o = ModeOptions::default();
+        let a = slopes_of_run(&s, &run, &o).expect("a");
+        let half = ModeOptions {
+            speed_step: 0.5 * o.speed_step,
+            rate_step: 0.5 * o.rate_step,
+            ..o
+        };
+        let b = slopes_of_run(&s, &run, &half).expect("b");
+        for r in [0, 1, 3, 4] {
+            let scale = (0..6).map(|c| a.wings[(r, c)].abs()).fold(0.0, f64::max);
+            for c in [0, 1, 3, 4] {
+                let d = (a.wings[(r, c)] - b.wings[(r, c)]).abs();
+                assert!(d < 1e-4 * scale, "({r},{c}): {d} of {scale}");
+            }
+        }
+        assert!(
+            (0.08..0.11).contains(&a.thrust_at_rest),
+            "{}",
+            a.thrust_at_rest
+        );
+        // Bad options name what is wrong.
+        let e = slopes_of_run(
+            &s,
+            &run,
+            &ModeOptions {
+                speed_step: f64::NAN,
+                ..o
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("speed_step"), "{e}");
+        let e = lift_matched(&s, 3.0, &o).unwrap_err();
+        assert!(e.to_string().contains("thrust_to_weight"), "{e}");
+    }
+
+    // The linear prediction against the nonlinear flight (sync, the default open-air robot,
+    // a 0.5° release tilt; docs/freeflight.md "the hover's modes"). Pinned as measured:
+    // the frozen-kinematics model says both axes decay, and pitch does decay in the flight,
+    // but roll grows (measured +2.19 /s); with the wings' moment per tilt that the frozen
+    // slopes leave out, measured in that flight, the roll model grows at +2.08 /s. The
+    // tolerance, 25 % of the fitted rate, covers the fit's spread between drives and
+    // regimes (5 % here, 2 % dSA; 16–33 % at the lift-matched hover).
+    #[test]
+    fn linear_roll_prediction_needs_the_unresolved_moment() {
+        let s = open_air("sync", 2.0);
+        let r = mode_report(&s, &ModeOptions::default(), 0.5_f64.to_radians()).expect("report");
+        assert!(r.pitch.frozen.re < 0.0 && r.roll.frozen.re < 0.0, "{r:?}");
+        let pitch = r.pitch.nonlinear.expect("pitch fit");
+        assert!(pitch.growth < 0.0, "{pitch:?}");
+        let roll = r.roll.nonlinear.expect("roll fit");
+        assert!(roll.growth > 1.0 && roll.residual < 0.05, "{roll:?}");
+        assert!(r.roll.unresolved_moment_per_tilt > 0.0);
+        let pred = r.roll.with_unresolved;
+        assert!(pred.im == 0.0, "{pred:?}");
+        assert!(
+            (pred.re / roll.growth - 1.0).abs() < 0.25,
+            "{pred:?} vs {roll:?}"
+        );
     }
 
     // The lead's cubic: λ³ + (B/m + K/J)λ² + (BK − S²)/(mJ) λ + T S/(mJ) (module doc; one
