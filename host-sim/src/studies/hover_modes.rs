@@ -475,7 +475,7 @@ pub fn lift_matched(
     let h = hover_slopes(s, o)?;
     let extra = h.thrust_at_rest / (thrust_to_weight * G) - h.mass;
     let chassis = s.body().chassis_mass + extra;
-    if !(chassis > 0.0) {
+    if chassis.is_nan() || chassis <= 0.0 {
         return Err(SimError::invalid(
             KEY.body.chassis_g,
             chassis * 1e3,
@@ -523,7 +523,7 @@ pub fn unresolved_tilt_moment(
     while k + n <= run.wing_periods.len() {
         let (mut th, mut m_rest, mut m_act) = (0.0, 0.0, 0.0);
         let mut mean = nalgebra::Vector6::zeros();
-        for j in k..k + n {
+        for (j, th_j) in tilt.iter().enumerate().skip(k).take(n) {
             let rot = run.pose[j].rotation;
             let vb = rot.inverse() * run.velocity[j];
             let w = run.omega[j];
@@ -535,7 +535,7 @@ pub fn unresolved_tilt_moment(
                 m_act += t1[row - 3];
             }
             mean += nalgebra::Vector6::new(vb.x, vb.y, vb.z - h.base_speed, w.x, w.y, w.z);
-            th += tilt[j];
+            th += th_j;
         }
         let c = n as f64;
         let th = th / c;
@@ -600,7 +600,7 @@ pub struct ModeReport {
 
 /// Tilt at which the nonlinear fits stop (rad): 30°, far enough for a clean exponential,
 /// below the tip-over's 60°.
-pub const FIT_MAX_TILT: f64 = 0.5236;
+pub const FIT_MAX_TILT: f64 = std::f64::consts::FRAC_PI_6;
 
 /// Start of the nonlinear fits after the release (s): past the release transient.
 pub const FIT_FROM_S: f64 = 0.1;
