@@ -14,7 +14,7 @@ fn eig(e: &Eigen) -> String {
 fn print_report(r: &ModeReport) {
     let h = &r.slopes;
     println!(
-        "m {:.3} g, J_x {:.3e}, J_y {:.3e} kg m2, T {:.2} mN (at rest {:.2}; W {:.2}), climb {:.3} m/s, v_i {:.3} m/s, {} cycles of {} periods, max tilt {:.2} deg",
+        "m {:.3} g, J_x {:.3e}, J_y {:.3e} kg m2, T {:.2} mN (at rest {:.2}; W {:.2}), climb {:.3} m/s (body axial {:.3}), v_i {:.3} m/s, {} cycles of {} periods, max tilt {:.2} deg",
         h.mass * 1e3,
         h.inertia.0,
         h.inertia.1,
@@ -22,6 +22,7 @@ fn print_report(r: &ModeReport) {
         h.thrust_at_rest * 1e3,
         h.mass * 9.80665e3,
         h.climb,
+        h.base_speed,
         h.induced_velocity,
         h.cycles,
         h.cycle_periods,

@@ -65,9 +65,10 @@ pub struct ModeOptions {
 }
 
 impl Default for ModeOptions {
-    /// The window 0.2–0.7 s after the release (≈ 11 strokes at 22 Hz; the upright
-    /// release's tilt stays below 1° there), steps 1 mm/s and 0.01 rad/s (their halving
-    /// changes the slopes by < 1e-6 relative: the loads are smooth at that scale).
+    /// The window 0.2–0.7 s after the release (≈ 11 strokes at 22 Hz; the release
+    /// transient tilts the upright-released body by up to 8° (sync) or 22° (dSA) there,
+    /// which the slopes see only through the wings' kinematics and the mean axial speed), steps 1 mm/s and 0.01 rad/s (their halving
+    /// changes the slopes by 3.8e-9 relative, measured: the loads are smooth at that scale).
     fn default() -> Self {
         ModeOptions {
             window_s: (0.2, 0.7),
@@ -886,7 +887,7 @@ mod tests {
 
     // The wings' slopes do not depend on the difference step: halving both steps changes
     // every slope of the pitch and roll blocks by < 1e-4 of the largest in its row
-    // (central differences of loads that are smooth at these steps; measured ≈ 1e-9).
+    // (central differences of loads that are smooth at these steps; measured 3.8e-9).
     // The thrust at rest is the two wings' lift, near the load cell's 92 mN (1.8 × weight;
     // docs/physics.md §14: 80–110 mN).
     #[test]
