@@ -929,6 +929,22 @@ mod tests {
         assert!(e.to_string().contains("thrust_to_weight"), "{e}");
     }
 
+    // The lift-matched hover: the chassis made heavier so that the thrust at rest is
+    // 1.02 × weight; its upright flight then barely climbs (measured 0.08 m/s in the window,
+    // against 2.2 m/s for the default robot) and its thrust in the window is the weight to
+    // a few % (measured 95.3 / 96.9 mN).
+    #[test]
+    fn lift_matched_hover_barely_climbs() {
+        let s = open_air("sync", 0.8);
+        let o = ModeOptions::default();
+        let (h_s, chassis) = lift_matched(&s, 1.02, &o).expect("lift-matched");
+        assert!(chassis > s.body().chassis_mass, "{chassis}");
+        let h = hover_slopes(&h_s, &o).expect("slopes");
+        assert!((-0.05..0.2).contains(&h.climb), "{}", h.climb);
+        let ratio = h.thrust / (h.mass * G);
+        assert!((0.95..1.05).contains(&ratio), "{ratio}");
+    }
+
     // The linear prediction against the nonlinear flight (sync, the default open-air robot,
     // a 0.5° release tilt; docs/freeflight.md "the hover's modes"). Pinned as measured:
     // the frozen-kinematics model says both axes decay, and pitch does decay in the flight,
