@@ -101,14 +101,51 @@ fn resonances() {
     assert!((f / 24.1 - 1.0).abs() < 5e-3, "{f}");
 }
 
-// The lumped wing is untouched by the new keys: its mechanics are the old formula, and
-// a blade-element wing's drag torque equals the quasi-steady closed form at the stop.
+// The lumped wing (`wing.model = "lumped"`, the figure tests' robot) is untouched by the
+// blade-element keys: its mechanics are the old formula (600 + 541 g·mm², Γ = 4.93e-4
+// N·mm·s²), without lift.
 #[test]
-fn lumped_is_the_default_and_unchanged() {
+fn lumped_wing_is_unchanged() {
     let s = scenario(|_| {});
     assert_eq!(s.params().wing.model, WingModel::Lumped);
     let m = s.mechanics();
     assert_eq!(m.inertia, (600.0 + 541.0) * 1e-9);
     assert_eq!(m.drag, 4.93e-4 * 1e-3);
     assert_eq!(m.lift(100.0), 0.0);
+}
+
+// The built-in default robot (`Scenario::default()`, no key changed: the 5° start, μ = 125,
+// r3 = 60, averaged plant, the last 1 s of 2 s) is the blade-element wing, at the paper's
+// Fig. 3 star 22 ± 1 Hz / 68 ± 5° (measured 22.09 Hz / 70.06°), and the single wing lifts:
+// its time-mean lift over the analysis window, the plant's own lift law
+// `Mechanics::lift(φ')` averaged over the period-end samples (2 kHz, ≈ 90 a stroke), is
+// positive (measured 46.7 mN; below the 91.2 mN of both wings, Fig. S1).
+#[test]
+fn default_robot_is_the_blade_element_wing() {
+    let s = dsa_sim::Scenario::default();
+    assert_eq!(s.params().wing.model, WingModel::BladeElement);
+    let run = dsa_sim::sim::simulate_with(
+        &s,
+        &RunOptions {
+            record: true,
+            progress: None,
+        },
+    )
+    .unwrap();
+    let sm = &run.summary;
+    let f = sm.frequency_hz.expect("oscillating");
+    let window = s.params().sim.duration_s - s.params().sim.analysis_window_s;
+    let m = s.mechanics();
+    let lifts: Vec<f64> = (0..run.trace.t.len())
+        .filter(|&k| run.trace.t[k] > window)
+        .map(|k| m.lift(run.trace.phi_dot[k]))
+        .collect();
+    let lift_mn = 1e3 * lifts.iter().sum::<f64>() / lifts.len() as f64;
+    eprintln!(
+        "default robot: {f:.3} Hz, {:.2}°, one wing's lift {lift_mn:.2} mN",
+        sm.amplitude_deg
+    );
+    assert!((f - 22.0).abs() <= 1.0, "{f}");
+    assert!((sm.amplitude_deg - 68.0).abs() <= 5.0, "{}", sm.amplitude_deg);
+    assert!(lift_mn > 0.0 && lift_mn < 91.2, "{lift_mn}");
 }

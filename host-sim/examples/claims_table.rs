@@ -83,7 +83,9 @@ fn main() -> Result<(), String> {
         pair: scenario(&dir, "fig5_coupled_wings.toml")?,
         inertia_ratio: scenario(&dir, "fig5gh_inertia_ratio.toml")?,
     };
-    let (default, total) = Unknowns::of(&Scenario::defaults());
+    // The lumped-wing robot's own values (nominal.toml is the default robot with
+    // wing.model = "lumped"): the table's rows were derived with that wing.
+    let (default, total) = Unknowns::of(&sc.claims.nominal).map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
     let d = claims_table(&sc, &default, total);
     let f = match &fitted_path {

@@ -51,12 +51,13 @@ fn main() -> Result<(), String> {
     }
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
     let sc = ClaimScenarios {
-        nominal: Scenario::defaults(),
+        // The default robot with the lumped wing, whose keys the unknowns are.
+        nominal: scenario(&dir, "nominal.toml")?,
         resonance: scenario(&dir, "synchronous_resonance.toml")?,
         collision: scenario(&dir, "fig4_collision_neutral.toml")?,
         damage: scenario(&dir, "fig6_damage_intact.toml")?,
     };
-    let (start, total) = Unknowns::of(&sc.nominal);
+    let (start, total) = Unknowns::of(&sc.nominal).map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
     let fit = fit_unknowns(&sc, start, total, max_evals, |n, best| {
         if n % 20 == 0 {

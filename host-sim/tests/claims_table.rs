@@ -45,7 +45,7 @@ fn default_nominal_row_is_the_cli_run() {
         damage: nominal_sc.clone(),
         nominal: nominal_sc,
     };
-    let (u, total) = Unknowns::of(&Scenario::defaults());
+    let (u, total) = Unknowns::of(&sc.nominal).expect("the lumped nominal robot");
     let (f, a) = nominal(&sc, &u, total).expect("nominal run");
     eprintln!("claims table {f} Hz {a}°, CLI {cli_f} Hz {cli_a}°");
     assert_eq!(f.to_bits(), cli_f.to_bits(), "{f} vs {cli_f}");

@@ -9,7 +9,10 @@
 //!
 //! The defaults are the *default robot*: PHYSICS-NOTES §3 with the calibration that the
 //! estimator in the loop needs (see `docs/physics.md`, "Calibration with the estimator in
-//! the loop").
+//! the loop"), and the calibrated blade-element wing (`wing.model = "blade_element"`,
+//! docs/physics.md §14). The lumped wing (`wing.model = "lumped"`) keeps its own keys
+//! (`wing.inertia_g_mm2`, `wing.drag_n_mm_s2_per_rad2`): the scenario files of the
+//! results derived with it name it.
 //!
 //! Limits that dsa-core owns (μ, r3, κ, the number of synchronised samples) are dsa-core's
 //! constants, not copies.
@@ -286,11 +289,11 @@ declare_keys! {
     /// The wing on the output shaft.
     wing: WingKeys, WingSi, WingNames {
         inertia_g_mm2: real f64 = 600.0, pos(1e6) => inertia * NANO,
-            "wing inertia incl. added mass, on top of the motor's (PHYSICS-NOTES §3, assumed)";
+            "lumped: wing inertia incl. added mass, on top of the motor's (PHYSICS-NOTES §3, assumed)";
         stiffness_n_mm_per_rad: real f64 = 12.9, real(0.0, 1e4) => stiffness * MILLI,
             "parallel spring k (paper 12.9 N·mm/deg read as N·mm/rad, PHYSICS-NOTES §1)";
         drag_n_mm_s2_per_rad2: real f64 = 4.93e-4, real(0.0, 100.0) => drag * MILLI,
-            "quadratic aero drag Γ (PHYSICS-NOTES §3, calibrated)";
+            "lumped: quadratic aero drag Γ (PHYSICS-NOTES §3, calibrated)";
         cut_fraction: real f64 = 0.0, real(0.0, 0.95) => cut_fraction,
             "wing damage: fraction c of the span cut off; lumped: wing inertia × (1−c)³, drag × (1−c)⁴ (uniform chord); blade_element: the outer blade elements removed";
         stop_deg: real f64 = 110.0, real(5.0, 180.0) => stop_angle * DEGREE,
@@ -299,8 +302,8 @@ declare_keys! {
             "stroke stop contact stiffness";
         stop_damping_n_mm_s_per_rad: real f64 = 1.0, real(0.0, 1e4) => stop_damping * MILLI,
             "stroke stop contact damping";
-        model: choice WingModel = "lumped", choice::<WingModel>() => model,
-            "wing model: lumped (inertia_g_mm2, drag Γ, no lift) or blade_element (geometry, quasi-steady lift and drag, passive pitch; docs/physics.md §14)";
+        model: choice WingModel = "blade_element", choice::<WingModel>() => model,
+            "wing model: blade_element (the default robot: geometry, quasi-steady lift and drag, passive pitch; docs/physics.md §14) or lumped (inertia_g_mm2, drag Γ, no lift: the wing of the Fig. 3–5 and Fig. 6C,D lumped results)";
         planform: choice WingPlanform = "elliptic", choice::<WingPlanform>() => planform,
             "blade_element: outline (half ellipse widest at the root, or rectangle)";
         span_mm: real f64 = 70.0, pos(1000.0) => length * MILLI,

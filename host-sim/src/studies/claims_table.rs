@@ -1,7 +1,9 @@
 //! The whole claims table of `docs/paper-comparison.md` for one parameter set (issue 12
 //! item 3): every row a simulator run can measure, each with the paper's number, a
 //! tolerance and the metric the workspace tests use (`tests/*.rs`), so that two sets (the
-//! default robot and the fitted unknowns, [`Unknowns`]) can be compared row by row.
+//! lumped-wing robot and the fitted unknowns, [`Unknowns`]) can be compared row by row.
+//! Every scenario of the table must have the lumped wing (`wing.model = "lumped"`, as
+//! `scenarios/*.toml` of these figures name it); another is refused, naming `wing.model`.
 //!
 //! # Rows
 //!
@@ -130,13 +132,20 @@ pub struct TableScenarios {
 }
 
 /// `base` with the motor side of `u` (κ, motor inertia, viscous friction, inductance); the
-/// beam's wing inertia is set so that the beam's total stays `beam_total_g_mm2`.
+/// beam's wing inertia is set so that the beam's total stays `beam_total_g_mm2`. A `base`
+/// whose wing is not the lumped one is refused, naming `wing.model` (the table's rows are
+/// the lumped robot's: `scenarios/*.toml` pin it).
 fn apply_motor_side(
     u: &Unknowns,
     base: &Scenario,
     total_g_mm2: f64,
     beam_total_g_mm2: Option<f64>,
 ) -> Result<Scenario, SimError> {
+    crate::studies::require_lumped(
+        base,
+        "the claims table",
+        "its motor split and beams are the lumped wing's wing.inertia_g_mm2",
+    )?;
     let mut s = base.clone();
     let motor = (1.0 - u.wing_share) * total_g_mm2;
     s.edit(|p| {
@@ -161,7 +170,7 @@ fn fa(s: &Summary) -> (f64, f64) {
 
 /// The nominal point of `u`: (frequency Hz, half amplitude °) of the nominal scenario
 /// with the set applied — the same run as `dsa-sim run scenarios/nominal.toml` for the
-/// default robot.
+/// lumped-wing robot's own values.
 pub fn nominal(
     sc: &ClaimScenarios,
     u: &Unknowns,
@@ -508,7 +517,7 @@ pub fn claims_table(sc: &TableScenarios, u: &Unknowns, total_g_mm2: f64) -> Vec<
         Kind::Near,
     ));
 
-    // Fig. 5G,H: the right beam keeps the default robot's I2 total.
+    // Fig. 5G,H: the right beam keeps the scenario's I2 total.
     let i2 = sc.inertia_ratio.params().wing.inertia_g_mm2
         + sc.inertia_ratio.params().motor.inertia_g_mm2;
     let ir = apply_motor_side(u, &sc.inertia_ratio, total_g_mm2, Some(i2))

@@ -109,7 +109,7 @@ use serde::Serialize;
 
 use dsa_core::estimator::SyncConfig;
 
-use crate::config::params::{RlCompensationMode, KEY};
+use crate::config::params::{RlCompensationMode, WingModel, KEY};
 use crate::config::scenario::Scenario;
 use crate::error::SimError;
 use crate::io::mcap_in::{read_mcap_file, McapLog};
@@ -1254,6 +1254,12 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
             "the total inertia is identified; the wing/motor split is not (robot file: motor.inertia_g_mm2 kept, wing.inertia_g_mm2 = total − motor)"
                 .into(),
         );
+        if log.meta("scenario", KEY.wing.model) == Some(WingModel::BladeElement.name()) {
+            notes.push(
+                "the log's scenario record has wing.model = \"blade_element\": the fitted model is the lumped wing's (the drag law Γ|ω|ω, the hinge losses in b and τc), and the robot file sets wing.model = \"lumped\""
+                    .into(),
+            );
+        }
         robot = Some(
             match robot_scenario(&params, ke, vs, t, RlCompensationMode::On) {
                 Ok(s) => s,
@@ -1324,7 +1330,9 @@ pub fn identify_log(log: &McapLog, o: &IdentifyOptions) -> Result<Identification
     })
 }
 
-/// The robot scenario: the defaults with the identified parameters.
+/// The robot scenario: the defaults with the identified parameters, on the lumped wing
+/// (`wing.model = "lumped"`: the identified I, Γ are its keys; the blade-element wing
+/// would not read them).
 fn robot_scenario(
     p: &[Estimate],
     ke: f64,
@@ -1338,6 +1346,7 @@ fn robot_scenario(
     let total = get("inertia_total_g_mm2").unwrap_or(f64::NAN);
     s.edit(|q| {
         q.sim.name = "identified".into();
+        q.wing.model = WingModel::Lumped;
         if total > motor_inertia {
             q.wing.inertia_g_mm2 = total - motor_inertia;
         } else {

@@ -33,12 +33,18 @@ pub struct InertiaBeamPoint {
 /// Runs `base` once per total shaft inertia in `totals_g_mm2` (g·mm², each above the
 /// scenario's `motor.inertia_g_mm2`), in parallel, in the given order.
 ///
-/// Errors: an empty list, a total not above the motor's inertia (naming the value), or
-/// any run's error.
+/// Errors: a wing that is not the lumped one (`wing.model`: the beam is the lumped wing's
+/// `wing.inertia_g_mm2`, which the blade-element wing does not read), an empty list, a
+/// total not above the motor's inertia (naming the value), or any run's error.
 pub fn inertia_beam(
     base: &Scenario,
     totals_g_mm2: &[f64],
 ) -> Result<Vec<InertiaBeamPoint>, SimError> {
+    crate::studies::require_lumped(
+        base,
+        "the inertia beam",
+        "the beam is wing.inertia_g_mm2, which the blade-element wing does not read",
+    )?;
     if totals_g_mm2.is_empty() {
         return Err(SimError::Request(
             "inertia beam: give at least one total inertia".into(),
@@ -70,6 +76,7 @@ pub fn inertia_beam(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::params::{WingModel, KEY};
 
     // The resonance column is √(k/I)/2π of the total inertia: for the default k =
     // 12.9 N·mm/rad and I = 1141 g·mm² (541 motor + 600 wing) that is
@@ -78,6 +85,7 @@ mod tests {
     fn resonance_column_is_sqrt_k_over_i() {
         let mut s = Scenario::defaults();
         s.edit(|p| {
+            p.wing.model = WingModel::Lumped;
             p.sim.duration_s = 0.3;
             p.sim.analysis_window_s = 0.1;
         })
@@ -89,8 +97,21 @@ mod tests {
     // A total at or below the motor's own inertia has no beam: refused, naming it.
     #[test]
     fn total_below_motor_refused() {
-        let e = inertia_beam(&Scenario::defaults(), &[500.0]).unwrap_err();
+        let mut s = Scenario::defaults();
+        s.edit(|p| p.wing.model = WingModel::Lumped).unwrap();
+        let e = inertia_beam(&s, &[500.0]).unwrap_err();
         assert!(e.to_string().contains("500"), "{e}");
-        assert!(inertia_beam(&Scenario::defaults(), &[]).is_err());
+        assert!(inertia_beam(&s, &[]).is_err());
+    }
+
+    // The default robot's blade-element wing has no wing.inertia_g_mm2 to become the
+    // beam: refused before any run, naming wing.model.
+    #[test]
+    fn blade_element_wing_refused() {
+        let e = inertia_beam(&Scenario::defaults(), &[1141.0]).unwrap_err();
+        assert!(
+            e.to_string().contains(KEY.wing.model) && e.to_string().contains("lumped"),
+            "{e}"
+        );
     }
 }

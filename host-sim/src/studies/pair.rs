@@ -27,7 +27,7 @@ use dsa_core::controller::{Controller, Mode, TickInput, TickOutput};
 use dsa_core::estimator::TerminalSample;
 use serde::Serialize;
 
-use crate::config::params::KEY;
+use crate::config::params::{WingModel, KEY};
 use crate::config::scenario::{Fidelity, Scenario};
 use crate::error::SimError;
 use crate::plant::coupling::{CrossedStrings, Side};
@@ -80,6 +80,11 @@ pub struct PairRun {
 }
 
 /// The two wings' scenarios `(left, right)` of a base scenario.
+///
+/// Errors: the scenario's own errors, an obstacle, an inertia ratio that leaves the left
+/// wing no positive wing inertia, or an inertia ratio other than 1 on a wing that is not
+/// the lumped one (the ratio is set through `wing.inertia_g_mm2`; refused naming
+/// `coupling.inertia_ratio` and `wing.model`).
 pub fn wing_scenarios(s: &Scenario) -> Result<(Scenario, Scenario), SimError> {
     s.check_consistency()?;
     if s.obstacle_event().is_some() {
@@ -91,6 +96,19 @@ pub fn wing_scenarios(s: &Scenario) -> Result<(Scenario, Scenario), SimError> {
     }
     let p = s.params();
     let ratio = p.coupling.inertia_ratio;
+    if ratio != 1.0 && p.wing.model != WingModel::Lumped {
+        // The ratio is set through wing.inertia_g_mm2, which only the lumped wing reads.
+        return Err(SimError::invalid(
+            KEY.coupling.inertia_ratio,
+            ratio,
+            format!(
+                "must be 1 with {} = \"{}\" (the ratio sets the lumped wing's \
+                 wing.inertia_g_mm2; the blade-element wing's inertia is its geometry)",
+                KEY.wing.model,
+                p.wing.model.name()
+            ),
+        ));
+    }
     let keep3 = (1.0 - p.wing.cut_fraction).powi(3);
     let motor = p.motor.inertia_g_mm2;
     let i2 = p.wing.inertia_g_mm2 * keep3 + motor;
@@ -487,10 +505,11 @@ mod tests {
     use crate::config::params::SwitchMode;
     use crate::sim::simulate_with_controller;
 
-    /// A scenario of 200 periods, sync drive switched to async at 0.05 s.
+    /// A scenario of 200 periods, sync drive switched to async at 0.05 s (the lumped wing).
     fn switching() -> Scenario {
         let mut s = Scenario::defaults();
         s.edit(|p| {
+            p.wing.model = WingModel::Lumped;
             p.sim.duration_s = 0.1;
             p.sim.analysis_window_s = 0.05;
             p.sim.mode = Mode::Sync;
@@ -566,6 +585,30 @@ mod tests {
             Controller::new(ls.controller_config().unwrap()),
             Controller::new(rs.controller_config().unwrap()),
         ])
+    }
+
+    // An inertia ratio other than 1 is set through wing.inertia_g_mm2: refused on the
+    // default robot's blade-element wing (naming both keys), accepted on the lumped wing,
+    // whose left wing then carries ratio × the right's total inertia (1.2 × 1141 g·mm²).
+    #[test]
+    fn an_inertia_ratio_needs_the_lumped_wing() {
+        let mut s = Scenario::defaults();
+        s.edit(|p| p.coupling.inertia_ratio = 1.2).unwrap();
+        let e = wing_scenarios(&s).unwrap_err().to_string();
+        assert!(
+            e.contains(KEY.coupling.inertia_ratio) && e.contains(KEY.wing.model),
+            "{e}"
+        );
+        s.edit(|p| p.coupling.inertia_ratio = 1.0).unwrap();
+        assert!(wing_scenarios(&s).is_ok());
+        s.edit(|p| {
+            p.coupling.inertia_ratio = 1.2;
+            p.wing.model = WingModel::Lumped;
+        })
+        .unwrap();
+        let (l, r) = wing_scenarios(&s).unwrap();
+        let ratio = l.mechanics().inertia / r.mechanics().inertia;
+        assert!((ratio - 1.2).abs() < 1e-12, "{ratio}");
     }
 
     #[test]

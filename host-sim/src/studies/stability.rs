@@ -45,6 +45,18 @@
 //! `μ_c = I r3 (1+κ)(1 − (k/I)/(κ r3²))`, and `ω_c = sqrt(κ) r3`. The threshold in r3 at
 //! fixed μ is found by bisection on the sign of `Δ3`.
 //!
+//! # Wing models
+//!
+//! `I`, `b` and `k` are the scenario's [`Scenario::mechanics`], so both wings are
+//! linearised: the lumped wing (`I = I_motor + I_wing`, `b` the gearbox's) and the
+//! blade-element wing with its quasi-static pitch (the default robot: `I` from its
+//! geometry with the added mass at α = 90°, the pitch at rest; `b` the gearbox's plus
+//! the hinge's viscous loss, `τ_c` both Coulomb terms). Its quasi-steady drag
+//! `½ρC_D(α)S₃|φ'|φ'` and the gear mesh loss `ε|τ_m| tanh(φ'/ω_c)` are of second order
+//! at rest and drop out as Γ does. The dynamic pitch hinge (`wing.pitch_model =
+//! "dynamic"`) is refused, naming the key: its stroke–pitch inertia coupling `J φ'θ'` is
+//! linear at rest, so the loop would need the pitch's two states as well.
+//!
 //! Figure: the white threshold curve of Fig. 3A,B and the paper's Eq. 3; scenario
 //! `scenarios/threshold_r3_60.toml`; tests: `tests/threshold.rs` and the unit tests below.
 
@@ -54,6 +66,7 @@ use serde::Serialize;
 use dsa_core::dsa::{DsaParams, Numerator};
 use dsa_core::mapper::MappingMode;
 
+use crate::config::params::{PitchModel, WingModel, KEY};
 use crate::config::scenario::Scenario;
 use crate::error::SimError;
 use crate::plant::wing::COULOMB_SMOOTHING_RAD_S;
@@ -112,7 +125,19 @@ pub struct StabilityReport {
 
 impl LinearModel {
     /// The linear model of a scenario.
+    ///
+    /// Errors: the controller configuration's, or a dynamic pitch hinge (naming
+    /// `wing.pitch_model`, see the module's "Wing models").
     pub fn of(s: &Scenario) -> Result<LinearModel, SimError> {
+        let p = s.params();
+        if p.wing.model == WingModel::BladeElement && p.wing.pitch_model == PitchModel::Dynamic {
+            return Err(SimError::invalid(
+                KEY.wing.pitch_model,
+                "\"dynamic\"",
+                "must be \"quasi_static\" for the linear analysis (the dynamic hinge couples \
+                 the pitch to the stroke at rest; the 4-state loop has no pitch states)",
+            ));
+        }
         let cfg = s.controller_config()?;
         let m = s.mechanics();
         let motor = s.motor_params();
@@ -358,7 +383,11 @@ mod tests {
     fn linear_damping_includes_coulomb_slope() {
         for tc_n_mm in [0.0, 0.02, 0.55] {
             let mut s = Scenario::defaults();
-            s.edit(|p| p.motor.coulomb_n_mm = tc_n_mm).unwrap();
+            s.edit(|p| {
+                p.wing.model = WingModel::Lumped;
+                p.motor.coulomb_n_mm = tc_n_mm;
+            })
+            .unwrap();
             let lin = LinearModel::of(&s).unwrap();
             let b = 0.015e-3;
             let expect = b + tc_n_mm * 1e-3 / 0.5;
@@ -373,6 +402,46 @@ mod tests {
             let fd = (fric(h) - fric(-h)) / (2.0 * h);
             assert!((fd / expect - 1.0).abs() < 1e-9, "{fd} vs {expect}");
         }
+    }
+
+    // The default robot's blade-element wing: the linear model's I, b and k are the
+    // slopes at rest of the plant's own equation of motion (`Mechanics::accel`, drag,
+    // hinge losses and spring included), by central differences to 1e-6; b is the
+    // gearbox's 0.015 plus the hinge's 0.035 N·mm·s/rad and I the geometry's 573 g·mm²
+    // plus the motor's 541 (docs/physics.md §14: 1114 g·mm², μ_c = 56.0 at r3 = 60).
+    #[test]
+    fn blade_element_wing_is_linearised_from_its_plant() {
+        use crate::plant::wing::MechState;
+        let s = Scenario::defaults();
+        assert_eq!(s.params().wing.model, WingModel::BladeElement);
+        let lin = LinearModel::of(&s).unwrap();
+        let m = s.mechanics();
+        let acc = |phi: f64, omega: f64, tau: f64| m.accel(MechState { phi, omega }, tau);
+        let h = 1e-6;
+        let i_fd = 1e-6 / acc(0.0, 0.0, 1e-6);
+        let b_fd = -i_fd * (acc(0.0, h, 0.0) - acc(0.0, -h, 0.0)) / (2.0 * h);
+        let k_fd = -i_fd * (acc(h, 0.0, 0.0) - acc(-h, 0.0, 0.0)) / (2.0 * h);
+        for (name, got, fd) in [
+            ("I", lin.inertia, i_fd),
+            ("b", lin.damping, b_fd),
+            ("k", lin.stiffness, k_fd),
+        ] {
+            assert!((got / fd - 1.0).abs() < 1e-6, "{name}: {got} vs {fd}");
+        }
+        assert!((lin.damping - 0.05e-3).abs() < 1e-15, "{}", lin.damping);
+        assert!((lin.inertia * 1e9 - 1114.0).abs() < 1.0, "{}", lin.inertia);
+        let (mu_c, _) = lin.mu_threshold().unwrap();
+        assert!((mu_c - 56.0).abs() < 0.05, "{mu_c}");
+    }
+
+    // The dynamic pitch hinge has no place in the 4-state loop: refused, naming it.
+    #[test]
+    fn dynamic_pitch_refused() {
+        let mut s = Scenario::defaults();
+        s.edit(|p| p.wing.pitch_model = PitchModel::Dynamic).unwrap();
+        let e = LinearModel::of(&s).unwrap_err().to_string();
+        assert!(e.contains(KEY.wing.pitch_model), "{e}");
+        assert!(stability(&s).is_err());
     }
 
     // With viscous damping the threshold is finite at r3 = 60, and the eigenvalue

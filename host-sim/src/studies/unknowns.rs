@@ -5,8 +5,9 @@
 //! # Parameters
 //!
 //! [`Unknowns`]: `dsa.kappa` ∈ [0.05, 0.95]; the wing share `s` of the total shaft inertia,
-//! the total held at the default robot's (wing 600 + motor 541 g·mm², which sets the
-//! resonances): `wing.inertia_g_mm2 = s·I_tot`, `motor.inertia_g_mm2 = (1 − s)·I_tot`,
+//! the total held at the lumped-wing robot's (wing 600 + motor 541 g·mm², which sets the
+//! resonances; the unknowns are the lumped wing's keys, a blade-element scenario is refused
+//! naming `wing.model`): `wing.inertia_g_mm2 = s·I_tot`, `motor.inertia_g_mm2 = (1 − s)·I_tot`,
 //! `s` ∈ [0.2, 0.8]; `motor.viscous_n_mm_s_per_rad` ∈ [1e-3, 0.1];
 //! `motor.coulomb_n_mm` ∈ [0, 1]; `wing.drag_n_mm_s2_per_rad2` ∈ [1e-4, 2e-3];
 //! `motor.inductance_uh` ∈ [10, 300] (the range physics.md §13 calls plausible). The
@@ -78,12 +79,16 @@ pub const BOUNDS: [(f64, f64); 6] = [
 ];
 
 impl Unknowns {
-    /// The default robot's values (and its total shaft inertia in g·mm²).
-    #[must_use]
-    pub fn of(s: &Scenario) -> (Unknowns, f64) {
+    /// The values of a lumped-wing scenario (the default robot with `wing.model =
+    /// "lumped"`), and its total shaft inertia in g·mm².
+    ///
+    /// Errors: a wing that is not the lumped one (naming `wing.model`): the wing share and
+    /// the drag are the lumped wing's keys.
+    pub fn of(s: &Scenario) -> Result<(Unknowns, f64), SimError> {
+        require_lumped(s)?;
         let p = s.params();
         let total = p.wing.inertia_g_mm2 + p.motor.inertia_g_mm2;
-        (
+        Ok((
             Unknowns {
                 kappa: p.dsa.kappa,
                 wing_share: p.wing.inertia_g_mm2 / total,
@@ -93,7 +98,7 @@ impl Unknowns {
                 inductance_uh: p.motor.inductance_uh,
             },
             total,
-        )
+        ))
     }
 
     fn to_array(self) -> [f64; 6] {
@@ -139,7 +144,12 @@ impl Unknowns {
     }
 
     /// `base` with these unknowns, the total shaft inertia `total_g_mm2` kept.
+    ///
+    /// Errors: a `base` whose wing is not the lumped one (naming `wing.model`: the
+    /// blade-element wing does not read `wing.inertia_g_mm2` and
+    /// `wing.drag_n_mm_s2_per_rad2`), or a value the scenario refuses.
     pub fn apply(&self, base: &Scenario, total_g_mm2: f64) -> Result<Scenario, SimError> {
+        require_lumped(base)?;
         let mut s = base.clone();
         s.edit(|p| {
             p.dsa.kappa = self.kappa;
@@ -152,6 +162,16 @@ impl Unknowns {
         })?;
         Ok(s)
     }
+}
+
+/// The unknowns are the lumped wing's keys.
+fn require_lumped(s: &Scenario) -> Result<(), SimError> {
+    crate::studies::require_lumped(
+        s,
+        "the paper's unknowns",
+        "the wing share and the drag are wing.inertia_g_mm2 and wing.drag_n_mm_s2_per_rad2, \
+         which the blade-element wing does not read",
+    )
 }
 
 /// One claim of the paper against the simulation.
@@ -383,7 +403,7 @@ pub fn nelder_mead<const N: usize>(
 /// The fit's result.
 #[derive(Clone, Debug, Serialize)]
 pub struct UnknownsFit {
-    /// The start (the default robot's values).
+    /// The start (the lumped-wing robot's values).
     pub start: Unknowns,
     /// Its claims.
     pub start_claims: Vec<Claim>,
@@ -460,7 +480,11 @@ mod tests {
     // the bounds.
     #[test]
     fn free_coordinates_round_trip_inside_the_bounds() {
-        let (u, total) = Unknowns::of(&Scenario::defaults());
+        let mut lumped = Scenario::defaults();
+        lumped
+            .edit(|p| p.wing.model = crate::config::params::WingModel::Lumped)
+            .unwrap();
+        let (u, total) = Unknowns::of(&lumped).unwrap();
         assert!((total - 1141.0).abs() < 1e-9);
         // Exact up to the clamp of a value at its bound (Coulomb friction 0) to 1e-6 of
         // the range.
@@ -475,6 +499,23 @@ mod tests {
         for (x, (lo, hi)) in far.iter().zip(BOUNDS) {
             assert!(*x >= lo && *x <= hi, "{x} not in [{lo}, {hi}]");
         }
+    }
+
+    // The unknowns are lumped-wing keys: the default robot's blade-element wing is
+    // refused by both ends, naming wing.model.
+    #[test]
+    fn blade_element_wing_refused() {
+        let blade = Scenario::defaults();
+        let e = Unknowns::of(&blade).unwrap_err().to_string();
+        assert!(e.contains(crate::config::params::KEY.wing.model), "{e}");
+        let mut lumped = blade.clone();
+        lumped
+            .edit(|p| p.wing.model = crate::config::params::WingModel::Lumped)
+            .unwrap();
+        let (u, total) = Unknowns::of(&lumped).unwrap();
+        let e = u.apply(&blade, total).unwrap_err().to_string();
+        assert!(e.contains(crate::config::params::KEY.wing.model), "{e}");
+        assert!(u.apply(&lumped, total).is_ok());
     }
 
     // A one-sided claim met is 0, missed is its weighted shortfall; a failed run is 10.
