@@ -146,6 +146,10 @@ fn default_robot_is_the_blade_element_wing() {
         sm.amplitude_deg
     );
     assert!((f - 22.0).abs() <= 1.0, "{f}");
-    assert!((sm.amplitude_deg - 68.0).abs() <= 5.0, "{}", sm.amplitude_deg);
+    assert!(
+        (sm.amplitude_deg - 68.0).abs() <= 5.0,
+        "{}",
+        sm.amplitude_deg
+    );
     assert!(lift_mn > 0.0 && lift_mn < 91.2, "{lift_mn}");
 }

@@ -2,7 +2,8 @@
 //! a recorded calibration log (terminal readings and a reference speed) instead of a
 //! simulated run.
 //!
-//! The logs are written from the simulated calibration run of the default robot
+//! The logs are written from the simulated calibration run of the default robot with the
+//! lumped wing (`wing.model = "lumped"`, the cheaper plant; the calibration is the motor's)
 //! (`studies::calibrate::simulated_log`: every coast-window reading with the true speed at
 //! its instant as the reference, i.e. an ideal encoder), as CSV and as MCAP; fitting them
 //! must give today's simulated `dsa-sim calibrate` table. The numbers round-trip exactly
@@ -16,10 +17,18 @@
 use std::path::Path;
 use std::process::Command;
 
+use dsa_sim::config::params::WingModel;
 use dsa_sim::config::scenario::Scenario;
 use dsa_sim::studies::calibrate::{
     calibrate, calibrate_from_file, simulated_log, CalibrationLog, CalibrationOptions,
 };
+
+/// The default robot with the lumped wing.
+fn lumped() -> Scenario {
+    let mut s = Scenario::defaults();
+    s.edit(|p| p.wing.model = WingModel::Lumped).unwrap();
+    s
+}
 
 fn dsa_sim(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_dsa-sim"))
@@ -55,7 +64,7 @@ fn close(a: &[f64], b: &[f64], tol: f64, what: &str) {
 #[test]
 fn a_recorded_log_gives_the_simulated_calibration_table() {
     let dir = tempfile::tempdir().unwrap();
-    let s = Scenario::defaults();
+    let s = lumped();
     let opts = CalibrationOptions::default();
     let want = calibrate(&s, &opts).unwrap();
     let log = simulated_log(&s).unwrap();
@@ -97,7 +106,7 @@ fn a_recorded_log_gives_the_simulated_calibration_table() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    let (_, simulated, _) = dsa_sim(&["calibrate"]);
+    let (_, simulated, _) = dsa_sim(&["calibrate", "--set", "wing.model=lumped"]);
     assert_eq!(stdout, simulated);
     assert_eq!(std::fs::read_to_string(&out).unwrap(), want.to_toml());
 }
@@ -105,7 +114,7 @@ fn a_recorded_log_gives_the_simulated_calibration_table() {
 #[test]
 fn bad_calibration_logs_are_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
-    let s = Scenario::defaults();
+    let s = lumped();
     let log = simulated_log(&s).unwrap();
     let full = log.to_csv();
     // Only the readings below 60 rad/s: the fast end of the range is missing.

@@ -1,6 +1,6 @@
-//! `dsa-sim identify` on simulated logs: a 4 s chirp of the default robot (with a gearbox
-//! Coulomb friction of 0.3 N·mm, so that friction has something to recover) read back from
-//! its MCAP file, only the board's topics used (terminal readings, duty, supply; and the
+//! `dsa-sim identify` on simulated logs: a 4 s chirp of the default robot with the lumped
+//! wing (the model identify fits; with a gearbox Coulomb friction of 0.3 N·mm, so that
+//! friction has something to recover) read back from its MCAP file, only the board's topics used (terminal readings, duty, supply; and the
 //! period-mean current topic in the first case).
 //!
 //! Tolerances: I and k within 2 %, b, Γ, τ_c within 10 %, R within 1 % (the issue's).
@@ -16,18 +16,25 @@
 //! b +2.8 %, Γ −0.65 %, τ_c −3.6 %; with R given and no current I +0.13 %, k +0.14 %,
 //! L −1.4 % ± 9.1 % (docs/identify.md has the whole table).
 
-use dsa_sim::config::params::KEY;
+use dsa_sim::config::params::{WingModel, KEY};
 use dsa_sim::config::scenario::Scenario;
 use dsa_sim::sim::{simulate_with, RunOptions};
 use dsa_sim::studies::identify::{identify_file, IdentifyOptions};
 use dsa_sim::write_mcap;
+
+/// The default robot with the lumped wing (`wing.model = "lumped"`): the truth of the fit.
+fn lumped() -> Scenario {
+    let mut s = Scenario::defaults();
+    s.edit(|p| p.wing.model = WingModel::Lumped).unwrap();
+    s
+}
 
 fn log(
     dir: &std::path::Path,
     name: &str,
     edit: impl FnOnce(&mut dsa_sim::config::params::Params),
 ) -> std::path::PathBuf {
-    let mut s = Scenario::defaults();
+    let mut s = lumped();
     s.edit(edit).unwrap();
     let run = simulate_with(
         &s,
@@ -61,7 +68,7 @@ fn value(id: &dsa_sim::studies::identify::Identification, name: &str) -> f64 {
 }
 
 fn check(id: &dsa_sim::studies::identify::Identification) {
-    let truth = Scenario::defaults();
+    let truth = lumped();
     let p = truth.params();
     let rel = |name: &str, want: f64, tol: f64| {
         let got = value(id, name);
@@ -107,6 +114,12 @@ fn identify_recovers_the_simulated_robot_from_a_chirp() {
     let id = identify_file(&path, &IdentifyOptions::default()).unwrap();
     assert_eq!(id.report.electrical, "current topic");
     check(&id);
+    // A lumped log: no note about a blade-element wing.
+    assert!(
+        !id.report.notes.iter().any(|n| n.contains("blade_element")),
+        "{:?}",
+        id.report.notes
+    );
     // The robot file simulates: its chirp response matches the log's robot.
     let robot = id.robot.expect("physical parameters");
     let back = Scenario::from_toml_str(&robot.to_toml()).unwrap();
@@ -123,7 +136,7 @@ fn identify_recovers_the_simulated_robot_from_a_chirp() {
     // L from the mechanical fit, with its interval (joint covariance with the mechanical
     // parameters): the true 200 µH lies within it (measured 197.9 ± 5.3 µH).
     let l = estimate(&id, KEY.motor.inductance_uh);
-    let l_true = Scenario::defaults().params().motor.inductance_uh;
+    let l_true = lumped().params().motor.inductance_uh;
     assert!(l.ci95 > 0.0 && (l.value - l_true).abs() <= l.ci95, "{l:?}");
     // Board only, no R: the groups, and no robot.
     let o = IdentifyOptions {
@@ -132,12 +145,52 @@ fn identify_recovers_the_simulated_robot_from_a_chirp() {
     };
     let id = identify_file(&path, &o).unwrap();
     assert!(!id.report.physical && id.robot.is_none());
-    let p = Scenario::defaults();
+    let p = lumped();
     let (m, w) = (&p.params().motor, &p.params().wing);
     let ir =
         (w.inertia_g_mm2 + m.inertia_g_mm2) * 1e-9 * m.resistance_ohm / m.ke_v_s_per_rad.powi(2);
     let got = id.report.parameters[0].value;
     assert!(((got - ir) / ir).abs() < 0.02, "I·R/Ke²: {got} vs {ir}");
+}
+
+// A log of the default robot's blade-element wing (a 2 s chirp, as firmware/ci.sh's PIL
+// run): identify fits its lumped model and says so; the robot file it writes is the
+// lumped wing (`wing.model = "lumped"`, whose keys the identified I and Γ are), never the
+// blade-element wing that would not read them. The frequency response of the fitted lumped
+// robot is not checked here (the blade-element drag is not Γ|ω|ω exactly).
+#[test]
+fn identify_on_a_blade_element_log_writes_a_lumped_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = Scenario::defaults();
+    s.edit(|p| {
+        chirp(p);
+        p.sim.duration_s = 2.0;
+        p.sim.analysis_window_s = 2.0;
+        p.sync.chirp_duration_s = 2.0;
+    })
+    .unwrap();
+    assert_eq!(s.params().wing.model, WingModel::BladeElement);
+    let run = simulate_with(
+        &s,
+        &RunOptions {
+            record: true,
+            progress: None,
+        },
+    )
+    .unwrap();
+    let path = dir.path().join("blade.mcap");
+    write_mcap(&run, &path).unwrap();
+    let id = identify_file(&path, &IdentifyOptions::default()).unwrap();
+    let robot = id.robot.expect("physical parameters");
+    assert_eq!(robot.params().wing.model, WingModel::Lumped);
+    assert!(
+        id.report
+            .notes
+            .iter()
+            .any(|n| n.contains(KEY.wing.model) && n.contains("blade_element")),
+        "{:?}",
+        id.report.notes
+    );
 }
 
 #[test]
@@ -224,7 +277,7 @@ fn estimate(
 #[test]
 fn r_and_l_intervals_hold_the_truth_and_shrink_with_a_longer_log() {
     let dir = tempfile::tempdir().unwrap();
-    let truth = Scenario::defaults();
+    let truth = lumped();
     let (r_true, l_true) = (
         truth.params().motor.resistance_ohm,
         truth.params().motor.inductance_uh,

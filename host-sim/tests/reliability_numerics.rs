@@ -6,10 +6,13 @@ use dsa_sim::config::params::{KEY, KEYS};
 use dsa_sim::config::rules::accepted;
 use dsa_sim::{simulate_with, RunOptions, Scenario, SimError, ENERGY_RESIDUAL_MAX};
 
-/// The defaults over a 0.4 s run, with `key=value` settings as a user types them.
+/// The defaults with the lumped wing (the wing these cases name: `wing.inertia_g_mm2`,
+/// `wing.drag_n_mm_s2_per_rad2`) over a 0.4 s run, with `key=value` settings as a user
+/// types them.
 fn scenario(sets: &[&str]) -> Result<Scenario, SimError> {
     let mut s = Scenario::defaults();
     s.edit(|p| {
+        p.wing.model = dsa_sim::config::params::WingModel::Lumped;
         p.sim.duration_s = 0.4;
         p.sim.analysis_window_s = 0.2;
     })?;

@@ -1,4 +1,4 @@
-//! `dsa-sim tune` on the default robot: the nominal 22 Hz / 68° gives μ, r3 whose own
+//! `dsa-sim tune` on the default robot with the lumped wing: the nominal 22 Hz / 68° gives μ, r3 whose own
 //! simulation is within 0.3 Hz / 2°, with a positive Hopf margin; 60 Hz is reported
 //! unreachable with the nearest reachable point. Runs of 1.5 s, last 0.75 s analysed, to
 //! keep the test short (the CLI uses the scenario's 2 s / 1 s; `dsa-sim tune
@@ -13,6 +13,8 @@ use dsa_sim::studies::tune::tune;
 fn robot() -> Scenario {
     let mut s = Scenario::defaults();
     s.edit(|p| {
+        // The lumped wing: the numbers above were measured on it.
+        p.wing.model = dsa_sim::config::params::WingModel::Lumped;
         p.sim.duration_s = 1.5;
         p.sim.analysis_window_s = 0.75;
     })

@@ -265,6 +265,8 @@ mod tests {
     fn make_original() -> Original {
         let mut s = crate::Scenario::defaults();
         s.edit(|p| {
+            // The lumped wing: the cheaper plant, for a log of 1.5 s.
+            p.wing.model = crate::config::params::WingModel::Lumped;
             p.sim.duration_s = 1.5;
             p.sim.analysis_window_s = 0.5;
         })

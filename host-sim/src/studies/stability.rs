@@ -438,7 +438,8 @@ mod tests {
     #[test]
     fn dynamic_pitch_refused() {
         let mut s = Scenario::defaults();
-        s.edit(|p| p.wing.pitch_model = PitchModel::Dynamic).unwrap();
+        s.edit(|p| p.wing.pitch_model = PitchModel::Dynamic)
+            .unwrap();
         let e = LinearModel::of(&s).unwrap_err().to_string();
         assert!(e.contains(KEY.wing.pitch_model), "{e}");
         assert!(stability(&s).is_err());
