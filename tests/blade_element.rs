@@ -119,7 +119,7 @@ fn lumped_wing_is_unchanged() {
 // Fig. 3 star 22 ± 1 Hz / 68 ± 5° (measured 22.09 Hz / 70.06°), and the single wing lifts:
 // its time-mean lift over the analysis window, the plant's own lift law
 // `Mechanics::lift(φ')` averaged over the period-end samples (2 kHz, ≈ 90 a stroke), is
-// positive (measured 46.7 mN; below the 91.2 mN of both wings, Fig. S1).
+// positive (measured 48.64 mN; below the 91.2 mN of both wings, Fig. S1).
 #[test]
 fn default_robot_is_the_blade_element_wing() {
     let s = dsa_sim::Scenario::default();

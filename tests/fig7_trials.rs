@@ -146,8 +146,8 @@ fn bad_input_is_refused_by_name() {
         let e = parse_mode("--mode", word).unwrap_err().to_string();
         assert_eq!(e, format!("--mode = {word}: must be one of async, sync"));
     }
-    // The default robot's lumped wing cannot fly: named before the pool starts.
-    let e = run_trials(&Scenario::defaults(), Mode::Async, 2, &opts)
+    // The lumped wing cannot fly: named before the pool starts.
+    let e = run_trials(&dsa_wing_tests::lumped(), Mode::Async, 2, &opts)
         .unwrap_err()
         .to_string();
     assert!(e.starts_with(KEY.wing.model), "{e}");

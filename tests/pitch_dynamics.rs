@@ -239,7 +239,7 @@ fn defaults_keep_the_old_path_and_the_lumped_wing_refuses_the_new_keys() {
             as fn(&mut dsa_sim::config::params::Params),
         |p| p.motor.gear_mesh_loss = 0.2,
     ] {
-        let mut s = dsa_sim::config::scenario::Scenario::defaults();
+        let mut s = dsa_wing_tests::lumped();
         let err = s
             .edit(edit)
             .expect_err("lumped wing with a blade-element option");
