@@ -84,7 +84,8 @@ else
     # the recorded scenario's controller must be the same (host-sim's default once its
     # mapper.rl_compensation key exists; the flag makes it so either way).
     say "recording host-sim's closed loop (nominal scenario, RL compensation on, switching plant, 2 s)"
-    "$PIL" record --fidelity switching --rl-compensation on --out "$RUN/recorded/stimulus.bin"
+    "$PIL" record "$NOMINAL" --fidelity switching --rl-compensation on \
+        --out "$RUN/recorded/stimulus.bin"
 fi
 say "replaying it in qemu-system-arm (mps2-an386, -icount shift=0)"
 fw_replay "$RUN/recorded"
@@ -143,9 +144,9 @@ say "instructions per control tick (recorded run): $MEAN (goal < 1000; 170 MHz, 
 
 # --- 4. processor-in-the-loop, short case --------------------------------------------
 say "PIL: host-sim's switching plant around the firmware in QEMU, 1000 periods (RL compensation on)"
-fw_pil --fidelity switching --duration-s 0.5 --rl-compensation on
+fw_pil "$NOMINAL" --fidelity switching --duration-s 0.5 --rl-compensation on
 say "PIL: the same with RL compensation off (sent to the board as a SetRlCompensation frame)"
-fw_pil --fidelity switching --duration-s 0.5 --rl-compensation off
+fw_pil "$NOMINAL" --fidelity switching --duration-s 0.5 --rl-compensation off
 
 # --- 5. processor-in-the-loop, both wings --------------------------------------------
 say "PIL, both wings: paper Fig. 5D-F (scenarios/fig5_coupled_wings.toml: crossed strings, sync drive 60 deg apart, dSA from 0.5 s), 3000 periods per wing, against host-sim's pair loop"
@@ -160,8 +161,9 @@ say "instructions per control tick, two-wing PIL: left $PL, right $PR, both wing
 
 # --- 6. identify from the board's telemetry of a PIL chirp run (issue 12) ------------
 # The firmware runs the chirp synchronous drive (SetSyncBand, telemetry revision 1.2) in
-# QEMU around host-sim's switching plant (default robot with 0.3 N·mm gearbox Coulomb
-# friction, as host-sim/tests/identify.rs); its telemetry.bin goes through
+# QEMU around host-sim's switching plant (scenarios/nominal.toml: the default robot with
+# the lumped wing identify fits, and 0.3 N·mm gearbox Coulomb friction, as
+# host-sim/tests/identify.rs); its telemetry.bin goes through
 # telemetry-to-mcap; identify reads only those board topics (terminals, duty every second
 # period, supply). With Ke and R given: I and k within 2 % of the lumped values, b, Γ, τc
 # within 10 % (the issue's tolerances); without them only the groups, I·R/Ke² and k·R/Ke²
@@ -170,7 +172,7 @@ say "PIL chirp run (sync.waveform = chirp over SetSyncBand) → telemetry-to-mca
 ID="$TGT/pil-identify"
 COULOMB_N_MM=0.3
 mkdir -p "$ID"
-timeout 600 "$PIL" pil --kernel "$QEMU_ELF" --dir "$ID" --fidelity switching \
+timeout 600 "$PIL" pil --kernel "$QEMU_ELF" --dir "$ID" "$NOMINAL" --fidelity switching \
     --rl-compensation on --set sim.mode=sync --set sync.waveform=chirp \
     --set sync.amplitude=0.3 --set sync.chirp_duration_s=2 \
     --set motor.coulomb_n_mm="$COULOMB_N_MM" --duration-s 2 --set sim.analysis_window_s=2 |

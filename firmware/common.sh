@@ -6,6 +6,10 @@ FW="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="$(cd "$FW/.." && pwd)"
 THUMB=thumbv7em-none-eabihf
 HOST_TGT="${CARGO_TARGET_DIR:-$ROOT/target}"
+# The single-wing PIL runs' robot: the default robot with the lumped wing (wing.model =
+# "lumped"; the default is the blade-element wing since issue 10), which these checks and
+# their negative controls (wing.inertia_g_mm2 = 1e6) were set up with.
+NOMINAL="$ROOT/scenarios/nominal.toml"
 TGT="${CARGO_TARGET_DIR:-$FW/target}"
 export CARGO_TARGET_DIR="$TGT"
 say() { echo "firmware: $*"; }

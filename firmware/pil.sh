@@ -33,20 +33,20 @@ if [ $# -gt 0 ]; then
 fi
 START=$(date +%s.%N)
 say "PIL 1/9: nominal scenario, switching plant, 10 s (20 000 periods); series in $TGT/pil/nominal-switching.csv"
-fw_pil --fidelity switching --duration-s 10 --csv "$TGT/pil/nominal-switching.csv"
+fw_pil "$NOMINAL" --fidelity switching --duration-s 10 --csv "$TGT/pil/nominal-switching.csv"
 say "PIL 2/9: nominal scenario, averaged plant, 2 s"
-fw_pil --fidelity averaged --duration-s 2
+fw_pil "$NOMINAL" --fidelity averaged --duration-s 2
 say "PIL 3/9: retuned over telemetry (mu 100, r3 50/s, kappa 0.4, duty limit 0.6), switching plant, 2 s"
-fw_pil --fidelity switching --duration-s 2 --set dsa.mu=100 --set dsa.r3_per_s=50 \
+fw_pil "$NOMINAL" --fidelity switching --duration-s 2 --set dsa.mu=100 --set dsa.r3_per_s=50 \
     --set dsa.kappa=0.4 --set mapper.duty_max=0.6
 say "PIL 4/9: synchronous drive (sync mode, 0.7 at 22 Hz), switching plant, 2 s"
-fw_pil --fidelity switching --duration-s 2 --set sim.mode=sync
+fw_pil "$NOMINAL" --fidelity switching --duration-s 2 --set sim.mode=sync
 # Negative control: a blocked wing (stiff spring, huge inertia, at rest) under synchronous
 # drive. The firmware's stall guard (0.25 s of |duty| >= 0.2 without back-EMF) latches and
 # coasts; host-sim's loop has no board fault logic and keeps driving. The comparison must
 # see it: this run has to FAIL, at the period the guard trips.
 say "PIL 5/9: negative control, blocked wing under sync drive: the firmware's stall guard must make it differ from host-sim"
-if fw_pil --fidelity averaged --duration-s 1 --set sim.mode=sync --set sim.initial_phi_deg=0 \
+if fw_pil "$NOMINAL" --fidelity averaged --duration-s 1 --set sim.mode=sync --set sim.initial_phi_deg=0 \
     --set wing.stiffness_n_mm_per_rad=10000 --set wing.inertia_g_mm2=1000000 \
     >"$TGT/pil/negative.log" 2>&1; then
     cat "$TGT/pil/negative.log"

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# make demo: build the simulator, run the paper's nominal point, write out/nominal.mcap
-# (open it in Foxglove with docs/foxglove-layout.json) and print the summary.
+# make demo: build the simulator, run the built-in default robot (the blade-element wing)
+# and print its frequency, amplitude and lift; then the paper's nominal point of the
+# lumped wing the Fig. 3–6C,D results were derived with, write out/nominal.mcap (open it
+# in Foxglove with docs/foxglove-layout.json) and print the summary.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -8,7 +10,13 @@ cargo build --release -q -p dsa-sim
 SIM=(cargo run --release -q -p dsa-sim --)
 mkdir -p out
 
-echo "== dsa-sim: nominal point (μ = 125, r3 = 60 s⁻¹), averaged plant"
+echo "== the built-in default robot (no scenario file): blade-element wing, μ = 125, r3 = 60 s⁻¹,"
+echo "   averaged plant, from a 5° start (docs/physics.md §14: paper 22 Hz / 68°)"
+"${SIM[@]}" run --quiet | grep -E '^(scenario|frequency|amplitude) '
+echo "   its lift: both wings with their strings on a load cell, stroke-averaged (paper Fig. S1: 91.2 mN)"
+"${SIM[@]}" trackway --set trackway.mount=load_cell | grep -E '^(left|right|lift) '
+echo
+echo "== dsa-sim: nominal point of the lumped wing (μ = 125, r3 = 60 s⁻¹), averaged plant"
 "${SIM[@]}" run scenarios/nominal.toml --quiet --out out/nominal.mcap
 echo
 echo "== the same in the switching plant"

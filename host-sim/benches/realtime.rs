@@ -1,13 +1,15 @@
 //! Real-time factor of one wing in each fidelity (simulated seconds per wall second) and
 //! sweep throughput (grid points per second on all cores).
 //!
-//! Each iteration simulates 1 s of the default robot at the nominal point (2000 PWM
+//! Each iteration simulates 1 s of the default robot with the lumped wing (`wing.model =
+//! "lumped"`, the robot of the docs/benchmarks.md numbers; the blade-element wing
+//! of the built-in default costs more per step) at the nominal point (2000 PWM
 //! periods, synchronised estimator, ADC noise on), without recording traces, so the
 //! real-time factor is `1 s / (time per iteration)`. The sweep runs a 4 × 4 (μ, r3) grid of
 //! 1 s averaged runs in parallel: points per second = `16 / (time per iteration)`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use dsa_sim::config::params::EstimatorMethod;
+use dsa_sim::config::params::{EstimatorMethod, WingModel};
 use dsa_sim::sim::{simulate_with, RunOptions};
 use dsa_sim::studies::sweep::{sweep, Range, SweepSpec};
 use dsa_sim::{Fidelity, Scenario};
@@ -15,6 +17,7 @@ use dsa_sim::{Fidelity, Scenario};
 fn scenario(fidelity: Fidelity, estimator: EstimatorMethod) -> Scenario {
     let mut s = Scenario::defaults();
     s.edit(|p| {
+        p.wing.model = WingModel::Lumped;
         p.sim.fidelity = fidelity;
         p.estimator.method = estimator;
         p.sim.duration_s = 1.0;

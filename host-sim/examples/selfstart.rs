@@ -77,8 +77,16 @@ fn time_to(o: &Out, target_deg: f64, frac: f64) -> Option<f64> {
         .map(|(t, _)| *t)
 }
 
-fn scen(kv: &[(&str, String)]) -> Scenario {
+/// The default robot with the lumped wing (docs/physics.md §13 was measured on it).
+fn lumped() -> Scenario {
     let mut s = Scenario::defaults();
+    s.edit(|p| p.wing.model = dsa_sim::config::params::WingModel::Lumped)
+        .unwrap();
+    s
+}
+
+fn scen(kv: &[(&str, String)]) -> Scenario {
+    let mut s = lumped();
     for (k, v) in kv {
         s.set_from_text(k, v)
             .unwrap_or_else(|e| panic!("{k}={v}: {e}"));
@@ -89,7 +97,7 @@ fn scen(kv: &[(&str, String)]) -> Scenario {
 fn gain() {
     // Period-average current at a frozen speed (huge inertia) from both plants, against
     // the ideal |d|(V_s − K_e ω)/R, at ω = 0 (rest) and the compensated duty.
-    let base = Scenario::defaults();
+    let base = lumped();
     println!("L_uH  d       T_on_us  avg/ideal  sw/ideal  incr_gain  | comp_T_on_us comp_avg/ideal comp_sw/ideal");
     for l in LS_UH {
         let mut s = base.clone();

@@ -20,7 +20,9 @@
 //! reference is host-sim's closed loop (`dsa_sim::simulate_with_controller`) around
 //! dsa-core's `Controller` with that configuration, otherwise `dsa_sim::simulate` itself.
 //!
-//! `record` runs host-sim's closed loop of a scenario (the nominal one by default) and
+//! `record` runs host-sim's closed loop of a scenario (the built-in default robot, the
+//! blade-element wing, when none is given; `firmware/ci.sh` and `firmware/pil.sh` name
+//! `scenarios/nominal.toml`, the lumped wing their checks were set up with) and
 //! writes, per period, exactly what it fed to its `Controller` — the synchronised terminal
 //! samples (`f32` volts from its ADC model) and the supply — as the QEMU replay's stimulus
 //! (`dsa_firmware::stimulus`). The loop is host-sim's own

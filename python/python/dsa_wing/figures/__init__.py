@@ -16,6 +16,10 @@ panels are added to it); the one-panel :func:`fig3f` and the two-panel figures a
 notebook's inline backend shows it). No function calls ``matplotlib.use``,
 ``plt.close`` or ``savefig``; ``save=PATH`` saves after drawing (the figure stays open).
 
+Figures 3–6C,D were derived with the lumped wing and draw it by default (their packaged
+scenarios, ``nominal`` for 3A–D, name ``wing.model = "lumped"``); Fig. 6B,E and 7 fly
+the blade-element wing (the default robot's).
+
 - :func:`fig3ab` — Fig. 3A,B: (μ, r3) heatmaps of steady half amplitude and frequency,
   the linear Hopf threshold μ_c(r3), the nominal point (star) and the eigenvalues of the
   linearised loop there (inset).
@@ -166,10 +170,18 @@ def scenario_path(name: str) -> str:
     return _scenarios.path(name)
 
 
-def resonance_hz(scenario: ScenarioLike = None, **sections: Mapping[str, Any]) -> float:
-    """Undamped mechanical resonance ``sqrt(k/I)/2π`` of a scenario, with
-    ``I = wing.inertia_g_mm2 + motor.inertia_g_mm2`` and ``k = wing.stiffness``."""
+def resonance_hz(scenario: ScenarioLike = "nominal", **sections: Mapping[str, Any]) -> float:
+    """Undamped mechanical resonance ``sqrt(k/I)/2π`` of a lumped-wing scenario (the
+    packaged ``nominal`` by default), with ``I = wing.inertia_g_mm2 + motor.inertia_g_mm2``
+    and ``k = wing.stiffness``. A scenario with another ``wing.model`` (the default robot's
+    blade-element wing, whose inertia is its geometry) raises :class:`ParameterError`
+    naming ``wing.model``."""
     sc = _api.scenario(scenario, **sections)
+    if sc["wing.model"] != "lumped":
+        raise _api.ParameterError(
+            f'wing.model = "{sc["wing.model"]}": resonance_hz needs "lumped" (its I is '
+            "wing.inertia_g_mm2 + motor.inertia_g_mm2, which the blade-element wing does not use)"
+        )
     inertia = (float(sc["wing.inertia_g_mm2"]) + float(sc["motor.inertia_g_mm2"])) * 1e-9
     stiffness = float(sc["wing.stiffness_n_mm_per_rad"]) * 1e-3
     return math.sqrt(stiffness / inertia) / (2.0 * math.pi)
@@ -236,7 +248,8 @@ def fig3ab(
     Points that do not oscillate are light grey. The white dashed curve (outlined in
     black, so that it shows on the grey and on both colour maps) is the linear Hopf
     threshold μ_c(r3) (the rest state is unstable to its right); the star is the
-    nominal point of the scenario (μ = 125, r3 = 60 s⁻¹ by default); the inset of B shows
+    nominal point of the scenario (the packaged ``nominal``, the lumped wing the figure was
+    derived with, by default: μ = 125, r3 = 60 s⁻¹); the inset of B shows
     the eigenvalues of the linearised loop there. Pass ``result`` to plot an existing
     sweep; ``progress`` goes to :func:`dsa_wing.sweep`. ``ax`` = two Axes (A, B).
 
@@ -252,7 +265,7 @@ def fig3ab(
     """
     import matplotlib.patheffects as pe
 
-    sc = _api.scenario(scenario)
+    sc = _api.scenario("nominal" if scenario is None else scenario)
     if result is None:
         mu_a = np.linspace(5.0, 250.0, 50) if mu is None else np.asarray(mu, float)
         r3_a = np.linspace(5.0, 150.0, 30) if r3 is None else np.asarray(r3, float)
@@ -312,12 +325,13 @@ def fig3cd(
     dpi: int = 150,
 ) -> FigureResult:
     """Fig. 3C,D: frequency and amplitude against μ at the scenario's r3 (C) and
-    against r3 at the scenario's μ (D), with the mechanical resonance (dashed).
+    against r3 at the scenario's μ (D), with the mechanical resonance (dashed). The
+    scenario defaults to the packaged ``nominal`` (the lumped wing, :func:`resonance_hz`).
     ``ax`` = two Axes (C, D); their twin amplitude axes are ``axes["C_amplitude"]``, ...
 
     ``data``: ``C_mu``, ``C_frequency_hz``, ``C_amplitude_deg`` (NaN where not
     oscillating), ``D_r3``, ``D_frequency_hz``, ``D_amplitude_deg``, ``resonance_hz``."""
-    sc = _api.scenario(scenario)
+    sc = _api.scenario("nominal" if scenario is None else scenario)
     mu0, r30 = float(sc["dsa.mu"]), float(sc["dsa.r3_per_s"])
     mu_a = np.linspace(5.0, 250.0, 50) if mu is None else np.asarray(mu, float)
     r3_a = np.linspace(5.0, 150.0, 50) if r3 is None else np.asarray(r3, float)
@@ -818,10 +832,11 @@ def drive_gain(
     ``|d| V_s / R`` — for several winding inductances, measured with the simulator's own
     plants (lines: averaged, markers: switching).
 
-    Each point is a short run of the scenario (the default robot) in ``sync`` mode at
-    0 Hz and 90° phase, i.e. a constant duty ``d`` straight to the bridge (the synchronous
-    drive bypasses the mapper, so this is the uncompensated drive), with the wing frozen
-    (``wing.inertia_g_mm2`` = 1e6, no spring): the mean current of periods 3–8. Below
+    Each point is a short run of the scenario (the packaged ``nominal`` by default) in
+    ``sync`` mode at 0 Hz and 90° phase, i.e. a constant duty ``d`` straight to the bridge
+    (the synchronous drive bypasses the mapper, so this is the uncompensated drive), with
+    the wing frozen (the lumped wing, ``wing.model = "lumped"``, with
+    ``wing.inertia_g_mm2`` = 1e6 and no spring): the mean current of periods 3–8. Below
     ``|d| ≈ τ/T`` the current is quadratic in the duty and the gain falls to zero; the
     mapper's RL compensation (``mapper.rl_compensation = "on"``) chooses the on-time so
     that the average current is the ideal one, gain 1 (dashed).
@@ -829,7 +844,7 @@ def drive_gain(
     ``data``: ``duty``, ``inductance_uh``, ``gain_<fidelity>`` (2-D, ``[i_L, j_duty]``)."""
     d = np.geomspace(5e-4, 0.7, 15) if duties is None else np.asarray(duties, float)
     ls = np.asarray(GAIN_INDUCTANCES_UH if inductances_uh is None else inductances_uh, float)
-    base = _api.scenario(scenario)
+    base = _api.scenario("nominal" if scenario is None else scenario)
     vs, r = float(base["bridge.supply_v"]), float(base["motor.resistance_ohm"])
 
     def one(job: tuple[str, float, float]) -> float:
@@ -840,7 +855,7 @@ def drive_gain(
                  "duration_s": 0.004, "analysis_window_s": 0.004},
             sync={"amplitude": float(duty), "frequency_hz": 0.0, "phase_deg": 90.0},
             motor={"inductance_uh": float(l_uh)},
-            wing={"inertia_g_mm2": 1e6, "stiffness_n_mm_per_rad": 0.0},
+            wing={"model": "lumped", "inertia_g_mm2": 1e6, "stiffness_n_mm_per_rad": 0.0},
         )
         return float(np.mean(np.asarray(run.current)[2:8])) / (duty * vs / r)
 
