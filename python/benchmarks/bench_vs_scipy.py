@@ -60,9 +60,10 @@ def main() -> int:
     workers = os.cpu_count() or 2
     res: dict[str, float] = {}
 
-    base = dsa_wing.Scenario()
+    # The lumped wing: the model scipy_model implements (the default robot's is blade_element).
+    base = dsa_wing.scenario("nominal")
     flat = base.to_flat()
-    ideal = dsa_wing.scenario(sim={"averaged_model": "ideal"}, mapper={"rl_compensation": "off"})
+    ideal = dsa_wing.scenario(base, sim={"averaged_model": "ideal"}, mapper={"rl_compensation": "off"})
 
     # --- one run
     res["rust_run_s"], run = timed(lambda: dsa_wing.simulate(base), 20)

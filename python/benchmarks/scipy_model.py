@@ -3,7 +3,8 @@ of ``dsa_wing.simulate`` (python/tests/test_scipy_reference.py) and the baseline
 benchmarks (python/benchmarks/bench_vs_scipy.py).
 
 Nothing here calls the simulator: parameters are read from a plain dict of scenario keys
-(``dsa_wing.default_robot()`` or any ``Scenario.to_flat()``) and converted to SI with the
+of the lumped wing (``wing.model = "lumped"``, e.g. the packaged ``nominal`` scenario's
+``to_flat()``; another wing model is refused) and converted to SI with the
 factors of docs/units.md. The equations are the documented ones (README, docs/units.md,
 docs/core-api.md, host-sim/src/plant/wing.rs and plant/motor.rs module docs):
 
@@ -112,6 +113,11 @@ def params_from_keys(flat: dict[str, Any]) -> Params:
     g = lambda k: float(flat[k])  # noqa: E731
     if flat["mapper.mode"] != "voltage":
         raise ValueError("the reference model implements the voltage mapping only")
+    if flat["wing.model"] != "lumped":
+        raise ValueError(
+            f'wing.model = "{flat["wing.model"]}": the reference model is the lumped wing '
+            '(wing.inertia_g_mm2, drag Γ); use wing.model = "lumped"'
+        )
     r3, kappa = g("dsa.r3_per_s"), g("dsa.kappa")
     b0 = kappa * r3 * r3 if flat["dsa.numerator"] == "raw" else peak_normalized_b0(r3, kappa)
     return Params(

@@ -94,7 +94,9 @@ def test_record_false_keeps_the_summary_only():
 def test_stability_eigenvalues_match_the_documented_linear_model():
     # Independent: build the 4×4 matrix of host-sim/src/studies/stability.rs's doc comment from the
     # scenario keys and compare numpy's eigenvalues with the report's.
-    sys_keys = dsa_wing.scenario(dsa={"mu": 80, "r3_per_s": 70}).to_flat()
+    # The lumped wing, whose inertia is the two keys below (the blade-element wing's is its
+    # geometry: host-sim's unit test checks that one against the plant).
+    sys_keys = dsa_wing.scenario(wing={"model": "lumped"}, dsa={"mu": 80, "r3_per_s": 70}).to_flat()
     rep = dsa_wing.stability(sys_keys)
     inertia = (sys_keys["wing.inertia_g_mm2"] + sys_keys["motor.inertia_g_mm2"]) * 1e-9
     k = sys_keys["wing.stiffness_n_mm_per_rad"] * 1e-3

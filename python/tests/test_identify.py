@@ -16,8 +16,10 @@ import pytest
 
 import dsa_wing
 
-# The 4 s chirp log of docs/identify.md (default robot with 0.3 N·mm gearbox friction).
+# The 4 s chirp log of docs/identify.md (default robot with the lumped wing, the model
+# identify fits, and 0.3 N·mm gearbox friction).
 CHIRP = {
+    "wing": {"model": "lumped"},
     "sim": {"mode": "sync", "analysis_window_s": 4.0},
     "sync": {"waveform": "chirp", "amplitude": 0.3},
     "motor": {"coulomb_n_mm": 0.3},
@@ -47,7 +49,7 @@ def test_identify_equals_cli(chirp_log, tmp_path, cli, args, kwargs):
     assert got.physical and got.robot is not None
     assert got.toml == out.read_text()
     # The robot simulates, and its inertia and stiffness are the true ones within 2 %
-    # (issue 12; the default robot: wing 600 + motor 541 g·mm², k 12.9 N·mm/rad).
+    # (issue 12; the lumped wing's robot: wing 600 + motor 541 g·mm², k 12.9 N·mm/rad).
     robot = dsa_wing.default_robot()
     total = robot["wing"]["inertia_g_mm2"] + robot["motor"]["inertia_g_mm2"]
     assert abs(got.value("inertia_total_g_mm2") / total - 1) < 0.02

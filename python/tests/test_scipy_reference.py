@@ -26,8 +26,9 @@ from scipy_model import frequency_amplitude
 
 import dsa_wing
 
-IDEAL = {"sim": {"averaged_model": "ideal"}, "mapper": {"rl_compensation": "off"},
-         "adc": {"noise_mv": 0.0, "bits": 24}}
+# The lumped wing: the model of the reference (the default robot's is blade_element).
+IDEAL = {"wing": {"model": "lumped"}, "sim": {"averaged_model": "ideal"},
+         "mapper": {"rl_compensation": "off"}, "adc": {"noise_mv": 0.0, "bits": 24}}
 
 POINTS = [
     {"dsa": {"mu": 125, "r3_per_s": 60}},

@@ -1,5 +1,6 @@
 //! Prints the dSA biquad of the default controller and the paper's Eq. 3 threshold for
-//! the default robot (I = 1141 g·mm², k = 12.9 N·mm/rad, PHYSICS-NOTES §3).
+//! the lumped-wing robot (I = 1141 g·mm², k = 12.9 N·mm/rad, PHYSICS-NOTES §3; the default
+//! robot's blade-element wing has 1114 g·mm², host-sim docs/physics.md §14).
 //!
 //! `cargo run -p dsa-core --example coefficients`
 
