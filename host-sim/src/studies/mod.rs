@@ -97,6 +97,21 @@ impl<'a> Tally<'a> {
     }
 }
 
+/// Refuses a scenario whose wing is not the lumped one, for a study that is defined on the
+/// lumped wing's keys only (`wing.inertia_g_mm2`, `wing.drag_n_mm_s2_per_rad2`, which the
+/// blade-element wing does not read): the error names `wing.model` and says why, `study`
+/// and `why` completing "must be \"lumped\" for {study} ({why})".
+pub(crate) fn require_lumped(s: &Scenario, study: &str, why: &str) -> Result<(), SimError> {
+    match s.params().wing.model {
+        WingModel::Lumped => Ok(()),
+        m => Err(SimError::invalid(
+            KEY.wing.model,
+            format!("\"{}\"", m.name()),
+            format!("must be \"lumped\" for {study} ({why})"),
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use std::path::Path;
@@ -151,20 +166,5 @@ mod tests {
         let stop = |_: usize, _: usize| false;
         let e = collision::collision_sweep_with_progress(&base, &angles, Some(&stop)).unwrap_err();
         assert_eq!(e.to_string(), STOPPED);
-    }
-}
-
-/// Refuses a scenario whose wing is not the lumped one, for a study that is defined on the
-/// lumped wing's keys only (`wing.inertia_g_mm2`, `wing.drag_n_mm_s2_per_rad2`, which the
-/// blade-element wing does not read): the error names `wing.model` and says why, `study`
-/// and `why` completing "must be \"lumped\" for {study} ({why})".
-pub(crate) fn require_lumped(s: &Scenario, study: &str, why: &str) -> Result<(), SimError> {
-    match s.params().wing.model {
-        WingModel::Lumped => Ok(()),
-        m => Err(SimError::invalid(
-            KEY.wing.model,
-            format!("\"{}\"", m.name()),
-            format!("must be \"lumped\" for {study} ({why})"),
-        )),
     }
 }
