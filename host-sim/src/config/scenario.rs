@@ -159,7 +159,10 @@ fn from_toml(v: &toml::Value) -> Option<Value> {
 }
 
 impl Scenario {
-    /// The built-in default robot at the paper's operating point.
+    /// The built-in default robot at the paper's operating point, with the calibrated
+    /// blade-element wing (`wing.model = "blade_element"`, docs/physics.md §14); the
+    /// lumped wing of the Fig. 3–5 results is `p.wing.model = WingModel::Lumped` (or
+    /// `scenarios/nominal.toml`).
     #[must_use]
     pub fn defaults() -> Scenario {
         Scenario::of(Params::default())
