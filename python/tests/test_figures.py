@@ -199,7 +199,11 @@ def test_entry_point_comma_separated_only(tmp_path):
 
 
 def test_resonance():
+    # The packaged nominal scenario's lumped wing: √(k/I)/2π with 600 + 541 g·mm².
     assert figures.resonance_hz() == np.sqrt(12.9e-3 / 1141e-9) / (2 * np.pi)
+    # The default robot's blade-element wing has no such I from the keys: refused by name.
+    with pytest.raises(dsa_wing.ParameterError, match="wing.model"):
+        figures.resonance_hz(None)
 
 
 def test_drive_gain_curve():

@@ -51,6 +51,16 @@ def point(request):
     return sc.to_flat(), s["frequency_hz"], s["amplitude_deg"]
 
 
+def test_the_reference_refuses_another_wing_model():
+    # The reference is the lumped wing's equation: the default robot's blade-element wing
+    # (whose inertia and drag are not wing.inertia_g_mm2, Γ) is refused naming the key.
+    from scipy_model import params_from_keys
+
+    with pytest.raises(ValueError, match="wing.model"):
+        params_from_keys(dsa_wing.Scenario().to_flat())
+    params_from_keys(dsa_wing.scenario("nominal").to_flat())
+
+
 def test_sampled_reference_matches(point):
     flat, f_sim, a_sim = point
     f_ref, a_ref = frequency_amplitude(flat, "sampled")
