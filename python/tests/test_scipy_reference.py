@@ -26,8 +26,9 @@ from scipy_model import frequency_amplitude
 
 import dsa_wing
 
-IDEAL = {"sim": {"averaged_model": "ideal"}, "mapper": {"rl_compensation": "off"},
-         "adc": {"noise_mv": 0.0, "bits": 24}}
+# The lumped wing: the model of the reference (the default robot's is blade_element).
+IDEAL = {"wing": {"model": "lumped"}, "sim": {"averaged_model": "ideal"},
+         "mapper": {"rl_compensation": "off"}, "adc": {"noise_mv": 0.0, "bits": 24}}
 
 POINTS = [
     {"dsa": {"mu": 125, "r3_per_s": 60}},
@@ -48,6 +49,16 @@ def point(request):
     s = dsa_wing.simulate(sc).summary()
     assert s["converged"], s
     return sc.to_flat(), s["frequency_hz"], s["amplitude_deg"]
+
+
+def test_the_reference_refuses_another_wing_model():
+    # The reference is the lumped wing's equation: the default robot's blade-element wing
+    # (whose inertia and drag are not wing.inertia_g_mm2, Γ) is refused naming the key.
+    from scipy_model import params_from_keys
+
+    with pytest.raises(ValueError, match="wing.model"):
+        params_from_keys(dsa_wing.Scenario().to_flat())
+    params_from_keys(dsa_wing.scenario("nominal").to_flat())
 
 
 def test_sampled_reference_matches(point):
