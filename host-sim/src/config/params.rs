@@ -259,8 +259,8 @@ impl Choice for Numerator {
 declare_keys! {
     /// Run settings.
     sim: SimKeys, SimSi, SimNames {
-        name: text String = "nominal", TEXT => name,
-            "scenario name, copied into logs";
+        name: text String = "default_robot", TEXT => name,
+            "scenario name, copied into logs (the built-in default robot: default_robot)";
         fidelity: choice Fidelity = "averaged", choice::<Fidelity>() => fidelity,
             "plant fidelity";
         mode: choice Mode = "async", choice::<Mode>() => mode,
