@@ -853,3 +853,45 @@ fn completions_bash_mentions_every_subcommand() {
     let (code, _, _) = dsa_sim(&["completions", "tcsh"]);
     assert_ne!(code, 0);
 }
+
+// The lumped wing's inertia and drag on the default blade-element wing would be ignored:
+// refused, naming the three keys, with nothing written; with `wing.model = lumped` the same
+// inertia is taken, and it lowers the frequency (more inertia on the same spring and drive).
+#[test]
+fn lumped_keys_on_the_blade_element_wing_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.mcap");
+    let inertia = format!("{}=900", KEY.wing.inertia_g_mm2);
+    let (code, _, err) = dsa_sim(&["run", "--set", &inertia, "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    for k in [
+        KEY.wing.model,
+        KEY.wing.inertia_g_mm2,
+        KEY.wing.drag_n_mm_s2_per_rad2,
+    ] {
+        assert!(err.contains(k), "{k} not named: {err}");
+    }
+    assert!(!out.exists());
+    let lumped = format!("{}=lumped", KEY.wing.model);
+    let freq = |extra: &[&str]| {
+        let mut a = vec!["run", "--duration-s", "1", "--set", &lumped];
+        a.extend_from_slice(extra);
+        let (code, stdout, err) = dsa_sim(&a);
+        assert_eq!(code, 0, "{err}");
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("frequency"))
+            .unwrap()
+            .to_string();
+        line.split_whitespace()
+            .nth(1)
+            .unwrap()
+            .parse::<f64>()
+            .unwrap()
+    };
+    let (f600, f900) = (freq(&[]), freq(&["--set", &inertia]));
+    assert!(
+        f900 < f600,
+        "{f900} Hz with 900 g·mm² against {f600} Hz with 600"
+    );
+}

@@ -27,19 +27,19 @@ def test_default_robot_is_a_plain_nested_dict_with_units_in_keys():
 
 
 def test_load_scenario_and_toml_round_trip(tmp_path):
-    sc = dsa_wing.scenario(wing={"inertia_g_mm2": 900}, dsa={"mu": 100, "numerator": "raw"})
+    sc = dsa_wing.scenario(wing={"span_mm": 65}, dsa={"mu": 100, "numerator": "raw"})
     path = tmp_path / "s.toml"
     path.write_text(sc.to_toml())
     back = dsa_wing.load_scenario(path)
     assert back == sc
-    assert back["wing.inertia_g_mm2"] == 900.0 and back["dsa.numerator"] == "raw"
+    assert back["wing.span_mm"] == 65.0 and back["dsa.numerator"] == "raw"
     assert pickle.loads(pickle.dumps(sc)) == sc
     assert "dsa.mu=100" in repr(sc)
 
 
 def test_overrides_by_section_and_by_dotted_key_agree():
-    a = dsa_wing.simulate(duration_s=0.3, wing={"inertia_g_mm2": 900}, dsa={"mu": 100})
-    b = dsa_wing.simulate({"wing.inertia_g_mm2": 900, "dsa.mu": 100, "sim.duration_s": 0.3,
+    a = dsa_wing.simulate(duration_s=0.3, wing={"span_mm": 65}, dsa={"mu": 100})
+    b = dsa_wing.simulate({"wing.span_mm": 65, "dsa.mu": 100, "sim.duration_s": 0.3,
                            "sim.analysis_window_s": 0.15})
     assert a.summary() == b.summary()
     np.testing.assert_array_equal(a.phi, b.phi)
@@ -47,7 +47,7 @@ def test_overrides_by_section_and_by_dotted_key_agree():
     # test_reliability_io.py::test_python_mu_string_refused); words stay words.
     with pytest.raises(dsa_wing.ParameterError, match=r'^dsa.mu = "100": must be a number'):
         dsa_wing.simulate(duration_s=0.3, dsa={"mu": "100"})
-    c = dsa_wing.simulate(duration_s=0.3, wing={"inertia_g_mm2": 900}, dsa={"mu": 100},
+    c = dsa_wing.simulate(duration_s=0.3, wing={"span_mm": 65}, dsa={"mu": 100},
                           sim={"fidelity": "averaged"})
     assert c.summary() == a.summary()
 

@@ -20,7 +20,7 @@ name = "py-vs-cli"
 duration_s = 1.5
 analysis_window_s = 0.75
 [wing]
-inertia_g_mm2 = 700
+span_mm = 66
 [dsa]
 mu = 110
 r3_per_s = 75
@@ -54,7 +54,7 @@ def test_scenario_file_with_overrides_equals_cli(tmp_path, cli_json, record):
         motor={"resistance_ohm": 8.5}, dsa={"kappa": 0.4},
     ).summary()
     assert got == expected
-    assert got["name"] == "py-vs-cli" and got["params"]["wing.inertia_g_mm2"] == 700
+    assert got["name"] == "py-vs-cli" and got["params"]["wing.span_mm"] == 66
 
 
 def test_duration_and_fidelity_options_equal_cli(cli_json):
@@ -66,8 +66,8 @@ def test_duration_and_fidelity_options_equal_cli(cli_json):
 
 
 def test_stability_equals_cli(cli_json):
-    expected = cli_json("stability", "--set", "dsa.r3_per_s=90", "--set", "wing.inertia_g_mm2=650")
-    got = dsa_wing.stability(dsa={"r3_per_s": 90}, wing={"inertia_g_mm2": 650})
+    expected = cli_json("stability", "--set", "dsa.r3_per_s=90", "--set", "wing.span_mm=68")
+    got = dsa_wing.stability(dsa={"r3_per_s": 90}, wing={"span_mm": 68})
     assert got == expected
 
 

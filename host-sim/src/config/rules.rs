@@ -12,6 +12,7 @@
 //! | synchronised: `duty_max ≤ 1 − (blanking + guard + (samples − 1) spacing) f_PWM` | `mapper.duty_max`, `estimator.blanking_us`, `estimator.guard_us`, `estimator.spacing_us`, `estimator.samples`, `control.pwm_hz` |
 //! | free-running: rate ≥ 2 f_PWM, gap ≥ the period, `duty_max ≤ 1 − f_PWM / rate` | `adc.free_running_hz`, `estimator.max_gap_us`, `mapper.duty_max`, `control.pwm_hz` |
 //! | `deadband < duty_max` | `mapper.deadband`, `mapper.duty_max` |
+//! | the lumped wing's inertia and drag left at their defaults on the blade-element wing (they would be ignored) | `wing.model`, `wing.inertia_g_mm2`, `wing.drag_n_mm_s2_per_rad2` |
 //! | supply window, analysis window, obstacle times, sensor Nyquist | the two keys |
 //! | force-sensor FIR order ≤ [`MAX_ORDER`] | `sensor.passband_hz`, `sensor.stopband_db`, `sensor.steepness`, `control.pwm_hz` |
 //! | stiffest mode: ≤ [`MAX_SUBSTEPS_PER_PERIOD`] stable RK4 steps per period | the inertia keys (the blade-element wing's geometry and densities) and the stiff terms' keys |
@@ -71,6 +72,11 @@ pub const RULE_KEYS: &[&[&str]] = &[
         KEY.wing.model,
         KEY.wing.pitch_model,
         KEY.motor.gear_mesh_loss,
+    ],
+    &[
+        KEY.wing.model,
+        KEY.wing.inertia_g_mm2,
+        KEY.wing.drag_n_mm_s2_per_rad2,
     ],
     &[
         KEY.sensor.passband_hz,
@@ -203,6 +209,27 @@ pub fn check(s: &Scenario) -> Result<(), SimError> {
                 "wing.pitch_model = \"dynamic\" and motor.gear_mesh_loss > 0 need wing.model = \"blade_element\" (the lumped wing has neither a pitch hinge nor the mesh loss)"
             ),
         ));
+    }
+
+    if p.wing.model == WingModel::BladeElement {
+        let d = crate::config::params::Params::default();
+        if p.wing.inertia_g_mm2 != d.wing.inertia_g_mm2
+            || p.wing.drag_n_mm_s2_per_rad2 != d.wing.drag_n_mm_s2_per_rad2
+        {
+            return Err(cross(
+                s,
+                &[
+                    KEY.wing.model,
+                    KEY.wing.inertia_g_mm2,
+                    KEY.wing.drag_n_mm_s2_per_rad2,
+                ],
+                format_args!(
+                    "wing.inertia_g_mm2 and wing.drag_n_mm_s2_per_rad2 belong to wing.model = \"lumped\" and would be ignored: the blade-element wing's inertia and drag follow from its geometry (wing.span_mm, wing.chord_mm, wing.membrane_g_per_m2, …); set wing.model = \"lumped\" to use them, or leave them at their defaults ({} g·mm², {} N·mm·s²/rad²)",
+                    g(d.wing.inertia_g_mm2),
+                    g(d.wing.drag_n_mm_s2_per_rad2)
+                ),
+            ));
+        }
     }
 
     let e = &p.estimator;

@@ -4,9 +4,12 @@
 //! ```
 //! use dsa_sim::Scenario;
 //! let mut s = Scenario::from_toml_str("[dsa]\nmu = 100\n[sim]\nfidelity = \"switching\"").unwrap();
-//! s.edit(|p| p.wing.inertia_g_mm2 = 650.0).unwrap();
+//! s.edit(|p| p.wing.span_mm = 65.0).unwrap();
 //! assert_eq!(s.params().dsa.mu, 100.0);
-//! assert_eq!(s.wing().inertia, 650.0 * 1e-9);            // SI: kg·m²
+//! assert_eq!(s.wing().length, 65.0 * 1e-3);              // SI: m
+//! // The lumped wing's inertia belongs to `wing.model = "lumped"` (refused on the default
+//! // blade-element wing, where it would be ignored):
+//! assert!(s.edit(|p| p.wing.inertia_g_mm2 = 650.0).is_err());
 //! assert!(s.edit(|p| p.dsa.mu = -3.0).is_err());          // out of range: names key, value and range
 //! assert!(s.set_from_text("dsa.muu", "3").is_err());      // a user's unknown key
 //! ```

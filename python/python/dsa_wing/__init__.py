@@ -15,7 +15,7 @@ out, sweeps in parallel with the GIL released, MCAP logs, the paper's Fig. 4–6
 (22, True)
 
 Parameters are scenario keys with their units in the name (``wing.inertia_g_mm2``,
-``dsa.r3_per_s``, ...), given by section: ``simulate(wing={"inertia_g_mm2": 900})``.
+``dsa.r3_per_s``, ...), given by section: ``simulate(wing={"span_mm": 65})``.
 ``default_robot()`` lists them all; ``key_specs()`` says what each accepts.
 """
 

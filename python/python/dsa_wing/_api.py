@@ -153,7 +153,7 @@ def simulate(
     (``"averaged"`` or ``"switching"``) and ``seed`` act like the CLI's ``--duration-s``,
     ``--fidelity`` and ``--seed``; when None the scenario's own values apply (the default
     robot runs 2 s, averaged). Section keyword arguments override keys with the CLI's
-    names: ``simulate(wing={"inertia_g_mm2": 900}, dsa={"mu": 100})``.
+    names: ``simulate(wing={"span_mm": 65}, dsa={"mu": 100})``.
 
     The GIL is released while simulating. Invalid values raise :class:`ParameterError`
     (a ``ValueError``) naming the key and its range; unknown keys raise
