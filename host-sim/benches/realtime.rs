@@ -2,8 +2,8 @@
 //! sweep throughput (grid points per second on all cores).
 //!
 //! Each iteration simulates 1 s of the default robot with the lumped wing (`wing.model =
-//! "lumped"`, the robot of the docs/benchmarks.md numbers; the blade-element wing
-//! of the built-in default costs more per step) at the nominal point (2000 PWM
+//! "lumped"`, the robot of the docs/benchmarks.md numbers) and, prefixed `blade_element/`,
+//! with the built-in default's blade-element wing (synchronised estimator) at the nominal point (2000 PWM
 //! periods, synchronised estimator, ADC noise on), without recording traces, so the
 //! real-time factor is `1 s / (time per iteration)`. The sweep runs a 4 × 4 (μ, r3) grid of
 //! 1 s averaged runs in parallel: points per second = `16 / (time per iteration)`.
@@ -15,9 +15,13 @@ use dsa_sim::studies::sweep::{sweep, Range, SweepSpec};
 use dsa_sim::{Fidelity, Scenario};
 
 fn scenario(fidelity: Fidelity, estimator: EstimatorMethod) -> Scenario {
+    scenario_with(WingModel::Lumped, fidelity, estimator)
+}
+
+fn scenario_with(wing: WingModel, fidelity: Fidelity, estimator: EstimatorMethod) -> Scenario {
     let mut s = Scenario::defaults();
     s.edit(|p| {
-        p.wing.model = WingModel::Lumped;
+        p.wing.model = wing;
         p.sim.fidelity = fidelity;
         p.estimator.method = estimator;
         p.sim.duration_s = 1.0;
@@ -33,25 +37,44 @@ fn realtime(c: &mut Criterion) {
     // Throughput in "elements" = simulated milliseconds, so criterion's elem/s ÷ 1000 is
     // the real-time factor.
     g.throughput(Throughput::Elements(1000));
+    // The lumped wing in every fidelity and estimator (the names of docs/benchmarks.md),
+    // then the built-in default robot's blade-element wing with the synchronised estimator,
+    // prefixed `blade_element/`, for the ratio in one run.
+    let mut cases = Vec::new();
     for fidelity in [Fidelity::Averaged, Fidelity::Switching] {
         for estimator in [EstimatorMethod::Synchronized, EstimatorMethod::FreeRunning] {
-            let s = scenario(fidelity, estimator);
-            let name = format!("{}/{}", fidelity.name(), estimator.name());
-            g.bench_function(name, |b| {
-                b.iter(|| {
-                    simulate_with(
-                        &s,
-                        &RunOptions {
-                            record: false,
-                            progress: None,
-                        },
-                    )
-                    .unwrap()
-                    .summary
-                    .frequency_hz
-                });
-            });
+            cases.push((WingModel::Lumped, fidelity, estimator));
         }
+    }
+    for fidelity in [Fidelity::Averaged, Fidelity::Switching] {
+        cases.push((
+            WingModel::BladeElement,
+            fidelity,
+            EstimatorMethod::Synchronized,
+        ));
+    }
+    for (wing, fidelity, estimator) in cases {
+        let s = scenario_with(wing, fidelity, estimator);
+        let prefix = if wing == WingModel::Lumped {
+            ""
+        } else {
+            "blade_element/"
+        };
+        let name = format!("{prefix}{}/{}", fidelity.name(), estimator.name());
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                simulate_with(
+                    &s,
+                    &RunOptions {
+                        record: false,
+                        progress: None,
+                    },
+                )
+                .unwrap()
+                .summary
+                .frequency_hz
+            });
+        });
     }
     g.finish();
 }
