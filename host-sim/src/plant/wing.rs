@@ -110,9 +110,12 @@ pub enum Load {
     },
     /// A wing on the free-flying body ([`crate::studies::flight`]): the cage's poles (none
     /// in open air) and the crossed strings as in [`Load::Poles`], plus the body's rotation
-    /// about the stroke axis seen from the body frame, `c Ω'` (`c = I_wing + I_m/N` the
-    /// angular momentum per stroke speed of the wing and rotor, `Ω'` the body's angular
-    /// acceleration about the stroke axis), held constant over the step.
+    /// about the stroke axis seen from the body frame: its inertial torque `c Ω'` (`c =
+    /// I_wing + I_m/N` the angular momentum per stroke speed of the wing and rotor, `Ω'` the
+    /// body's angular acceleration about the stroke axis) and its rate `Ω`, which the air
+    /// sees added to the stroke rate: the blade-element wing's drag torque and lift are
+    /// taken at the air-relative rate `φ' + Ω` ([`Mechanics::air_rate`]). Both are held
+    /// constant over the step.
     InFlight {
         /// This period's pole stops (empty in open air).
         stops: PoleStops,
@@ -120,6 +123,9 @@ pub enum Load {
         strings: Option<StringsLink>,
         /// `c Ω'` on the left-hand side (N·m).
         frame_torque: f64,
+        /// `Ω`, the body's angular velocity about the stroke axis (rad/s, right-handed
+        /// about it like `φ`).
+        frame_rate: f64,
     },
     /// The cage's poles in the swept path (compliant wing, friction; [`crate::plant::cage`]),
     /// optionally with the crossed strings. Each stop's impulses are integrated into
@@ -160,6 +166,7 @@ impl Load {
                 stops,
                 strings,
                 frame_torque,
+                ..
             } => {
                 frame_torque
                     + stops.torque(phi, omega)
@@ -305,10 +312,10 @@ impl Mechanics {
         let visc = self.viscous * omega;
         let aero = match &self.aero {
             Aero::Lumped => self.drag * omega.abs() * omega,
-            Aero::BladeElement(q) => q.drag_torque(omega),
+            Aero::BladeElement(q) => q.drag_torque(self.air_rate(omega)),
             // The dynamic pitch's drag depends on θ: added in `stage_pitched`.
             Aero::BladeElementExt(x) => match x.pitch {
-                None => x.qs.drag_torque(omega),
+                None => x.qs.drag_torque(self.air_rate(omega)),
                 Some(_) => 0.0,
             },
         };
@@ -348,7 +355,23 @@ impl Mechanics {
         }
     }
 
-    /// The wing's vertical lift at stroke speed `omega` (N; 0 for the lumped wing).
+    /// The stroke rate the air sees for a stroke rate `omega` relative to the shaft's
+    /// frame (rad/s): `omega` plus the body's rate about the stroke axis of
+    /// [`Load::InFlight`], `omega` itself under every other load (bench, pair, trackway).
+    /// The blade-element wing's drag torque and lift are taken at it inside the RK4 stages
+    /// (the lumped wing never flies and keeps `omega`; the dynamic pitch is refused in
+    /// flight and keeps `omega` too).
+    #[inline]
+    #[must_use]
+    pub fn air_rate(&self, omega: f64) -> f64 {
+        match self.load {
+            Load::InFlight { frame_rate, .. } => omega + frame_rate,
+            _ => omega,
+        }
+    }
+
+    /// The wing's vertical lift at stroke speed `omega` through the air (N; 0 for the
+    /// lumped wing). Inside its own RK4 the wing passes [`Self::air_rate`].
     #[inline]
     #[must_use]
     pub fn lift(&self, omega: f64) -> f64 {
@@ -487,8 +510,10 @@ impl Mechanics {
             Aero::BladeElement(q) => self.drag + q.drag_bound(),
             Aero::BladeElementExt(x) => self.drag + x.qs.drag_bound(),
         };
+        // The drag's slope is taken at the larger of the shaft's and the air's rate.
+        let rate = s.omega.abs().max(self.air_rate(s.omega).abs());
         let mut c = self.viscous
-            + 2.0 * drag * s.omega.abs()
+            + 2.0 * drag * rate
             + self.coulomb / COULOMB_SMOOTHING_RAD_S
             + extra_damping;
         let mut k = self.stiffness;
@@ -554,7 +579,7 @@ impl Mechanics {
                 p[3],
                 l * omega,
                 l,
-                self.lift(omega),
+                self.lift(self.air_rate(omega)),
             ],
         )
     }
@@ -645,7 +670,7 @@ impl Mechanics {
             None => (
                 [(tau - passive - mesh) / self.inertia, 0.0],
                 PitchForces::default(),
-                x.qs.lift(omega),
+                x.qs.lift(self.air_rate(omega)),
             ),
         };
         let td = p.theta_dot;

@@ -167,8 +167,12 @@ pub struct FlightRun {
 /// One wing over one PWM period, as the flight loop hands it to [`wing_load`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WingPeriod {
-    /// The wing's own lift over the period: its lift impulse over the period / T (N).
+    /// The wing's own lift over the period: its lift impulse over the period / T (N),
+    /// taken at the air-relative stroke rate `φ' + frame_rate`.
     pub lift: f64,
+    /// The body's rate about the stroke axis the wing's own lift and drag torque were
+    /// taken at over the period (rad/s; [`Load::InFlight`]'s `frame_rate`).
+    pub frame_rate: f64,
     /// Stroke state at the period's start.
     pub start: MechState,
     /// Stroke state at the period's end.
@@ -380,56 +384,62 @@ pub fn simulate_flight(
 /// One wing's load on the body over a period: force and torque about the centre of mass
 /// (body frame), and its force along the stroke axis (N).
 ///
-/// The wing's own lift and drag over the period (`lift`, the lift impulse over the
-/// period; the drag from the drag torque at the period's two ends) are corrected for the
+/// The wing's own lift and drag over the period (`wp.lift`, the lift impulse over the
+/// period; the drag from the drag torque at the period's two ends) were taken at the
+/// air-relative stroke rate `φ' + Ω_w`, `Ω_w` = `wp.frame_rate` the body's rate about the
+/// stroke axis the wing loop held over the period. They are corrected for the rest of the
 /// body's motion at the centre of pressure: its velocity along the blade's direction of
-/// motion changes the blade's speed through the air, `ω_eff = ω + u/r_cp`, so lift and
-/// drag change by `½ρS₂C(α)(ω_eff² − ω²)` (the flapping counter-force of a translating
-/// or yawing body, first order in the period); its velocity along the stroke axis tilts the
+/// motion sets the blade's speed through the air, `ω_eff = ω + u/r_cp` (`u` includes the
+/// yaw part `Ω_z r_cp`), so lift and drag change by `½ρS₂C(α)(ω_eff² − (ω + Ω_w)²)` (the
+/// flapping counter-force of a translating, pitching or rolling body, first order in the
+/// period; the yaw part cancels when `omega` is the rate the wing loop used, as in the
+/// flight, and is not counted twice); its velocity along the stroke axis tilts the
 /// relative wind ([`StrokeLoad::at`]).
 ///
 /// Returns `(force, torque, f_z)` for wing `i` (0 left, 1 right) of `af`, with the wing's
-/// own `lift` (N) over the period from `a0` to `a1`, the body moving at `v_body` (centre
-/// of mass, body frame, m/s) and `omega` (body frame, rad/s).
-#[allow(clippy::too_many_arguments)]
+/// own period `wp`, the body moving at `v_body` (centre of mass, body frame, m/s) and
+/// `omega` (body frame, rad/s).
 pub fn wing_load(
     af: &Airframe,
     i: usize,
     qs: &QuasiSteady,
-    lift: f64,
-    a0: MechState,
-    a1: MechState,
+    wp: &WingPeriod,
     v_body: &Vector3<f64>,
     omega: &Vector3<f64>,
     period: f64,
 ) -> (Vector3<f64>, Vector3<f64>, f64) {
     let cp = &af.pressure_centre;
+    let (a0, a1) = (wp.start, wp.end);
     let phi = 0.5 * (a0.phi + a1.phi);
     let w = 0.5 * (a0.omega + a1.omega);
+    // The air-relative rate the wing's own lift and drag were taken at.
+    let w_own = w + wp.frame_rate;
     let mut drag = if cp.radius > 0.0 {
-        0.5 * (qs.drag_torque(a0.omega).abs() + qs.drag_torque(a1.omega).abs()) / cp.radius
+        0.5 * (qs.drag_torque(a0.omega + wp.frame_rate).abs()
+            + qs.drag_torque(a1.omega + wp.frame_rate).abs())
+            / cp.radius
     } else {
         0.0
     };
-    let mut lift = lift;
+    let mut lift = wp.lift;
     let rs = af.stroke_frame(i);
     let (sp, cph) = phi.sin_cos();
     let span = rs * Vector3::new(cph, sp, 0.0);
     let e_plus = rs * Vector3::new(-sp, cph, 0.0);
     let p = af.hinge[i] + span * cp.radius;
     let vp = v_body + omega.cross(&p);
-    let mut w_eff = w;
+    let mut w_eff = w_own;
     if cp.radius > 0.0 {
         w_eff = w + vp.dot(&e_plus) / cp.radius;
-        let d2 = w_eff * w_eff - w * w;
-        let alpha = qs.angle_of_attack(w);
+        let d2 = w_eff * w_eff - w_own * w_own;
+        let alpha = qs.angle_of_attack(w_own);
         lift = (lift + qs.half_rho_s2 * crate::plant::blade_element::lift_coefficient(alpha) * d2)
             .max(0.0);
         drag = (drag + qs.half_rho_s2 * crate::plant::blade_element::drag_coefficient(alpha) * d2)
             .max(0.0);
     }
     let climb = vp.dot(&(rs * Vector3::z()));
-    let l = StrokeLoad::at(cp, qs.angle_of_attack(w), lift, drag, phi, w_eff, climb);
+    let l = StrokeLoad::at(cp, qs.angle_of_attack(w_own), lift, drag, phi, w_eff, climb);
     let f = rs * Vector3::from(l.force);
     let m = rs * Vector3::from(l.moment) + af.hinge[i].cross(&f);
     // The wing's and rotor's angular momentum about the stroke axis: its change is a
@@ -544,8 +554,10 @@ fn fly<P: Plant>(
     let progress_every = (n / 100).max(1);
     for k in 0..n {
         let (a0, b0) = (l.mech_state(), r.mech_state());
-        // The body's yaw acceleration of the last period, about each (parallel) stroke axis.
+        // The body's yaw acceleration of the last period, about each (parallel) stroke axis,
+        // and its yaw rate now (both stroke axes are the body z).
         let frame_torque = af.rotor_coupling * yaw_accel;
+        let frame_rate = st.omega.z;
         if let Some(c) = &cage {
             stops[0] = c.wing_stops(&af.wing_frame(0, &st.pose), a0.phi, &stops[0]);
             stops[1] = c.wing_stops(&af.wing_frame(1, &st.pose), b0.phi, &stops[1]);
@@ -562,11 +574,13 @@ fn fly<P: Plant>(
             stops: stops[0],
             strings: link(Side::Left, b0),
             frame_torque,
+            frame_rate,
         });
         r.set_load(Load::InFlight {
             stops: stops[1],
             strings: link(Side::Right, a0),
             frame_torque,
+            frame_rate,
         });
         let poles_before = [l.ledger().mech.poles, r.ledger().mech.poles];
         l.step(k);
@@ -579,8 +593,20 @@ fn fly<P: Plant>(
         (imp_l, imp_r) = (il, ir);
         let rot = st.pose.rotation;
         let v_body = rot.inverse() * st.velocity;
-        let (f_l, t_l, z_l) = wing_load(&af, 0, &qs, fl, a0, a1, &v_body, &st.omega, period);
-        let (f_r, t_r, z_r) = wing_load(&af, 1, &qs, fr, b0, b1, &v_body, &st.omega, period);
+        let wp_l = WingPeriod {
+            lift: fl,
+            frame_rate,
+            start: a0,
+            end: a1,
+        };
+        let wp_r = WingPeriod {
+            lift: fr,
+            frame_rate,
+            start: b0,
+            end: b1,
+        };
+        let (f_l, t_l, z_l) = wing_load(&af, 0, &qs, &wp_l, &v_body, &st.omega, period);
+        let (f_r, t_r, z_r) = wing_load(&af, 1, &qs, &wp_r, &v_body, &st.omega, period);
         let thrust = z_l + z_r;
         thrust_f = if lag > 0.0 {
             thrust_f + (thrust - thrust_f) * (period / lag).min(1.0)
@@ -714,21 +740,13 @@ fn fly<P: Plant>(
             rec.velocity.push(st.velocity);
             rec.omega.push(st.omega);
             rec.lift.push([z_l, z_r]);
-            rec.pitch.push([lm.pitch(a1.omega), rm.pitch(b1.omega)]);
+            rec.pitch.push([
+                lm.pitch(a1.omega + frame_rate),
+                rm.pitch(b1.omega + frame_rate),
+            ]);
             rec.damper.push(f_d);
             rec.wing_torque.push(t_l + t_r);
-            rec.wing.push([
-                WingPeriod {
-                    lift: fl,
-                    start: a0,
-                    end: a1,
-                },
-                WingPeriod {
-                    lift: fr,
-                    start: b0,
-                    end: b1,
-                },
-            ]);
+            rec.wing.push([wp_l, wp_r]);
             rec.pole.push(pole_f);
             rec.contact.push(contact_f);
         }

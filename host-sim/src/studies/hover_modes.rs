@@ -453,7 +453,7 @@ fn load(
     w: &Vector3<f64>,
     period: f64,
 ) -> (Vector3<f64>, Vector3<f64>, f64) {
-    wing_load(af, i, qs, wp.lift, wp.start, wp.end, v, w, period)
+    wing_load(af, i, qs, wp, v, w, period)
 }
 
 /// `s` with the chassis mass changed so that the weight is the wings' thrust over
