@@ -2,10 +2,13 @@
 //! `scenarios/fig7_open_air_{async,sync}.toml`, docs/freeflight.md).
 
 use dsa_sim::config::params::KEY;
+use dsa_sim::plant::blade_element::lift_coefficient;
 use dsa_sim::plant::body::{pose, BodyState};
+use dsa_sim::plant::wing::MechState;
 use dsa_sim::sim::RunOptions;
 use dsa_sim::studies::flight::{
-    simulate_flight, tether_load, Airframe, FlightOutcome, FlightRun, Release,
+    flight_aero, simulate_flight, tether_load, wing_load, wing_scenarios, Airframe, FlightOutcome,
+    FlightRun, Release, WingPeriod,
 };
 use dsa_sim::Scenario;
 use nalgebra::Vector3;
@@ -316,4 +319,75 @@ fn tether_below_the_centre_of_mass_holds_both_drives_upright() {
         "{}",
         r.summary.climb_mm_in_1s
     );
+}
+
+// Issue 11: the wing's own lift and drag are taken at the air-relative stroke rate φ' + Ω_z
+// (the wing loop's `frame_rate`), so the body load must not add the yaw again. With the
+// hinges moved onto the yaw axis a yawing body moves the centre of pressure only along the
+// blade, by exactly Ω_z r_cp: the body load then keeps the wing's own lift (the vertical
+// force equals it, 1e-12 relative: rounding of the cancelling ω_eff² − (ω + Ω_z)²), and its
+// moment about the stroke axis is the wing's own drag torque at φ' + Ω_z (the period's two
+// ends) plus the rotor reaction −c Δφ'/T. The same period recorded without the yaw rate
+// (the wing saw φ' only) gets the yaw once through the body load: the closed-form lift
+// correction ½ρS₂C_L(α)((ω + Ω_z)² − ω²), α at the period's mean ω.
+#[test]
+fn wing_load_counts_the_body_yaw_rate_once() {
+    let s = scenario("sync", &[]);
+    let mut af = Airframe::of(&s).expect("airframe");
+    af.hinge = [Vector3::zeros(); 2];
+    let (ls, _) = wing_scenarios(&s).expect("wings");
+    let qs = flight_aero(&ls).expect("blade element");
+    let period = s.period_s();
+    let yaw = 4.0;
+    let (a0, a1) = (
+        MechState {
+            phi: 0.2,
+            omega: 150.0,
+        },
+        MechState {
+            phi: 0.28,
+            omega: 152.0,
+        },
+    );
+    let body_yaw = Vector3::new(0.0, 0.0, yaw);
+    for i in 0..2 {
+        let wp = WingPeriod {
+            lift: 0.05,
+            frame_rate: yaw,
+            start: a0,
+            end: a1,
+        };
+        let (_, t, fz) = wing_load(&af, i, &qs, &wp, &Vector3::zeros(), &body_yaw, period);
+        assert!(
+            (fz / wp.lift - 1.0).abs() < 1e-12,
+            "wing {i}: {fz} vs {}",
+            wp.lift
+        );
+        let drag = 0.5 * (qs.drag_torque(a0.omega + yaw) + qs.drag_torque(a1.omega + yaw));
+        let reaction = -af.rotor_coupling * (a1.omega - a0.omega) / period;
+        let tz = -drag + reaction;
+        assert!((t.z / tz - 1.0).abs() < 1e-9, "wing {i}: {} vs {tz}", t.z);
+        let seen_none = WingPeriod {
+            frame_rate: 0.0,
+            ..wp
+        };
+        let (_, _, fz0) = wing_load(
+            &af,
+            i,
+            &qs,
+            &seen_none,
+            &Vector3::zeros(),
+            &body_yaw,
+            period,
+        );
+        let w = 0.5 * (a0.omega + a1.omega);
+        let once = wp.lift
+            + qs.half_rho_s2
+                * lift_coefficient(qs.angle_of_attack(w))
+                * ((w + yaw).powi(2) - w * w);
+        assert!(
+            (fz0 / once - 1.0).abs() < 1e-12,
+            "wing {i}: {fz0} vs {once}"
+        );
+    }
 }

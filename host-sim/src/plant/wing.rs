@@ -798,6 +798,143 @@ mod tests {
         assert!((m.stored_energy(s) - e0).abs() / e0 < 1e-9);
     }
 
+    /// A blade-element wing (the blade-element module's test wing: rectangular, 70 mm,
+    /// 25 mm chord, 45° stop) on a flywheel of 1 kg·m², so that the stroke rate is constant
+    /// over a 1 µs step to 2e-10 relative (drag torque ≲ 0.06 N·m at the test's 500 rad/s).
+    fn flywheel_wing() -> (Mechanics, QuasiSteady) {
+        use crate::plant::blade_element::{BladeElementWing, Planform};
+        let w = BladeElementWing {
+            planform: Planform::Rectangular,
+            root_offset: 7.5e-3,
+            length: 70e-3,
+            chord: 25e-3,
+            cut_fraction: 0.0,
+            membrane_density: 0.05,
+            spar_density: 5e-4,
+            hub_inertia: 22e-9,
+            air_density: 1.2,
+            hinge_stiffness: 2e-3,
+            pitch_stop: 45f64.to_radians(),
+            elements: 400,
+        };
+        let q = w.aero();
+        let m = Mechanics {
+            inertia: 1.0,
+            stiffness: 0.0,
+            aero: Aero::BladeElement(q),
+            ..mech()
+        };
+        (m, q)
+    }
+
+    fn in_flight(frame_rate: f64) -> Load {
+        Load::InFlight {
+            stops: PoleStops::default(),
+            strings: None,
+            frame_torque: 0.0,
+            frame_rate,
+        }
+    }
+
+    // In flight the air sees the stroke rate plus the body's yaw rate: the drag torque and
+    // the lift are the closed forms ½ρS₃C_D(45°)|φ'+Ω|(φ'+Ω) and ½ρS₂C_L(45°)(φ'+Ω)² (the
+    // hinge on its 45° stop at both air rates, so the coefficients are the robofly fits'
+    // exact values). Expected values from the wing's moments, not from the table; the
+    // tolerance 1e-9 is the flywheel's rate change over the step (rk4 weights exact).
+    #[test]
+    fn in_flight_drag_and_lift_see_the_air_relative_rate() {
+        use crate::plant::blade_element::{drag_coefficient, lift_coefficient};
+        let (m0, q) = flywheel_wing();
+        let top = q.omega2_stop.sqrt();
+        let a45 = 45f64.to_radians();
+        for (omega, yaw) in [
+            (2.0 * top, 0.3 * top),
+            (-2.5 * top, 0.4 * top),
+            (3.0 * top, -3.0 * top - 2.0 * top),
+        ] {
+            let m = Mechanics {
+                load: in_flight(yaw),
+                ..m0
+            };
+            let air = omega + yaw;
+            assert!(air * air > q.omega2_stop, "on the stop at {air}");
+            let drag = q.half_rho_s3 * drag_coefficient(a45) * air.abs() * air;
+            let lift = q.half_rho_s2 * lift_coefficient(a45) * air * air;
+            let s = MechState { phi: 0.0, omega };
+            // The stroke's acceleration is the drag torque's alone (no spring at φ = 0, no
+            // friction): −τ_aero(φ' + Ω)/I.
+            let acc = m.accel(s, 0.0);
+            assert!(
+                ((-acc * m.inertia) / drag - 1.0).abs() < 1e-9,
+                "{acc} vs {drag}"
+            );
+            let (mut s1, mut e) = (s, MechEnergy::default());
+            // Over 1 µs the flywheel's rate changes by τ h / I ≲ 6e-8 rad/s, ≲ 2e-10 of it.
+            let h = 1e-6;
+            m.rk4_step(&mut s1, &mut e, h, |_, _| 0.0);
+            assert!(
+                (e.lift_impulse / h / lift - 1.0).abs() < 1e-9,
+                "{} vs {lift}",
+                e.lift_impulse / h
+            );
+            // The air's work on the shaft in the body frame: τ_aero(φ' + Ω) φ'.
+            assert!((e.aero / h / (drag * omega) - 1.0).abs() < 1e-9);
+            // The same wing without the body's rate gives the closed form at φ'.
+            let m_free = Mechanics {
+                load: in_flight(0.0),
+                ..m0
+            };
+            let d0 = q.half_rho_s3 * drag_coefficient(a45) * omega.abs() * omega;
+            assert!(((-m_free.accel(s, 0.0)) / d0 - 1.0).abs() < 1e-9);
+        }
+    }
+
+    // With the body's rate and torque zero, a wing in flight is bit-identical to the free
+    // wing (state and every ledger entry over 2000 steps of a driven stroke with the spring,
+    // friction and the stop): the air-relative rate changes nothing on the bench, the pair
+    // or the trackway, where it is never set.
+    #[test]
+    fn in_flight_without_body_rate_is_bit_identical_to_free() {
+        let (m0, _) = flywheel_wing();
+        let base = Mechanics {
+            inertia: 1141e-9,
+            stiffness: 12.9e-3,
+            viscous: 1.5e-5,
+            coulomb: 2e-4,
+            stop_angle: 1.2,
+            stop_damping: 1e-3,
+            ..m0
+        };
+        let fl = Mechanics {
+            load: in_flight(0.0),
+            ..base
+        };
+        let (mut a, mut b) = (
+            MechState {
+                phi: 0.1,
+                omega: 50.0,
+            },
+            MechState {
+                phi: 0.1,
+                omega: 50.0,
+            },
+        );
+        let (mut ea, mut eb) = (MechEnergy::default(), MechEnergy::default());
+        let drive = |t: f64, w: f64| 2e-2 * (140.0 * t).sin() - 1e-5 * w;
+        for k in 0..2000 {
+            let t0 = f64::from(k) * 2e-5;
+            base.rk4_step(&mut a, &mut ea, 2e-5, |t, w| drive(t0 + t, w));
+            fl.rk4_step(&mut b, &mut eb, 2e-5, |t, w| drive(t0 + t, w));
+        }
+        assert!(
+            ea.lift_impulse > 0.0 && ea.stop > 0.0,
+            "lift and stop exercised"
+        );
+        assert_eq!(a, b);
+        assert_eq!(ea, eb);
+        assert_eq!(base.eigen_bound(a, true, 0.0), fl.eigen_bound(b, true, 0.0));
+    }
+
     // With damping, the stored energy lost equals the integrated dissipation (ledger
     // consistency) to integration accuracy.
     #[test]
