@@ -136,8 +136,10 @@ fn dsa_takes_off_upright_then_tips_over() {
 // its symmetric state (trackway: 54.7° / 72.3° after 6 s); on the free body the wings'
 // reaction yaws the body and the yaw feeds back into both stroke equations, which keeps
 // the strokes together. Expected, over the last second of the run (3.5–4.5 s): free body,
-// strokes within 5° of each other (ours 68.4° / 71.2°); body held by a hand the whole
-// flight (catch, body only), more than 8° apart (ours 54.8° / 72.3°).
+// strokes within 5° of each other (ours 68.2° / 72.9° since the wing's aerodynamics sees
+// the body's yaw rate, 68.4° / 71.2° before: the bound is the original one, not moved);
+// body held by a hand the whole flight (catch, body only), more than 8° apart (ours
+// 54.8° / 72.4°).
 #[test]
 fn free_yaw_keeps_the_dsa_strokes_together() {
     let free = fly(&scenario("async", &[]), true);
@@ -157,7 +159,17 @@ fn free_yaw_keeps_the_dsa_strokes_together() {
         amplitude_deg(&r.left.trace.phi, a, b) - amplitude_deg(&r.right.trace.phi, a, b)
     };
     let (df, dh) = (diff(&free), diff(&held));
-    eprintln!("stroke difference: free {df:.1}°, held {dh:.1}°");
+    let amp = |r: &FlightRun| {
+        (
+            amplitude_deg(&r.left.trace.phi, a, b),
+            amplitude_deg(&r.right.trace.phi, a, b),
+        )
+    };
+    eprintln!(
+        "stroke difference: free {df:.1}° {:.1?}, held {dh:.1}° {:.1?}",
+        amp(&free),
+        amp(&held)
+    );
     assert!(df.abs() < 5.0, "{df}");
     assert!(dh.abs() > 8.0, "{dh}");
 }

@@ -948,10 +948,11 @@ mod tests {
     // The linear prediction against the nonlinear flight (sync, the default open-air robot,
     // a 0.5° release tilt; docs/freeflight.md "the hover's modes"). Pinned as measured:
     // the frozen-kinematics model says both axes decay, and pitch does decay in the flight,
-    // but roll grows (measured +2.19 /s); with the wings' moment per tilt that the frozen
-    // slopes leave out, measured in that flight, the roll model grows at +2.08 /s. The
+    // but roll grows (measured +2.36 /s; +2.19 before the wing's own aerodynamics saw the
+    // body's yaw rate); with the wings' moment per tilt that the frozen slopes leave out,
+    // measured in that flight, the roll model grows at +2.20 /s (+2.08 before). The
     // tolerance, 25 % of the fitted rate, covers the fit's spread between drives and
-    // regimes (5 % here, 2 % dSA; 16–33 % at the lift-matched hover).
+    // regimes (7 % here, 5 % dSA; 8 % sync and 31 % dSA at the lift-matched hover).
     #[test]
     fn linear_roll_prediction_needs_the_unresolved_moment() {
         let s = open_air("sync", 2.0);
