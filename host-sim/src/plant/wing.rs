@@ -28,6 +28,10 @@
 //!   A hand's [`Hold`] (issue 9's catch, [`crate::plant::hold`]) acts on top of it and is
 //!   booked with it. Its work `∫ τ_load φ' dt` (energy leaving the wing into the load) and
 //!   impulse `∫ τ_load dt` are integrated with the other power terms.
+//! - On the free-flying body ([`Load::InFlight`]) the shaft's frame turns: the load adds
+//!   the frame torque `c Ω'`, and the blade-element wing's drag torque and lift are taken at
+//!   the air-relative rate `φ' + Ω` ([`Mechanics::air_rate`]); the aero power term is then
+//!   the air's work on the shaft in the body frame, `τ_aero(φ' + Ω) φ'`.
 //!
 //! Integration is classical RK4, with the motor torque supplied by the caller as a function
 //! of time within the step and of the stage velocity. The power terms (shaft, viscous, aero,

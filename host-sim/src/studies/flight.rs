@@ -137,8 +137,8 @@ pub struct FlightRun {
     /// Each wing's period-mean force along its stroke axis `[left, right]` (N; empty
     /// unless recorded).
     pub lift_n: Vec<[f64; 2]>,
-    /// Each wing's passive pitch at the period end `[left, right]` (rad; empty unless
-    /// recorded).
+    /// Each wing's passive pitch at the period end `[left, right]`, at the air-relative
+    /// stroke rate `φ' + Ω_z` the wing loop used (rad; empty unless recorded).
     pub pitch_rad: Vec<[f64; 2]>,
     /// The dampers' force on the body (body frame, N; empty unless recorded).
     pub damper_force_n: Vec<Vector3<f64>>,
