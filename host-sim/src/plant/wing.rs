@@ -28,6 +28,10 @@
 //!   A hand's [`Hold`] (issue 9's catch, [`crate::plant::hold`]) acts on top of it and is
 //!   booked with it. Its work `∫ τ_load φ' dt` (energy leaving the wing into the load) and
 //!   impulse `∫ τ_load dt` are integrated with the other power terms.
+//! - On the free-flying body ([`Load::InFlight`]) the shaft's frame turns: the load adds
+//!   the frame torque `c Ω'`, and the blade-element wing's drag torque and lift are taken at
+//!   the air-relative rate `φ' + Ω` ([`Mechanics::air_rate`]); the aero power term is then
+//!   the air's work on the shaft in the body frame, `τ_aero(φ' + Ω) φ'`.
 //!
 //! Integration is classical RK4, with the motor torque supplied by the caller as a function
 //! of time within the step and of the stage velocity. The power terms (shaft, viscous, aero,
@@ -110,9 +114,12 @@ pub enum Load {
     },
     /// A wing on the free-flying body ([`crate::studies::flight`]): the cage's poles (none
     /// in open air) and the crossed strings as in [`Load::Poles`], plus the body's rotation
-    /// about the stroke axis seen from the body frame, `c Ω'` (`c = I_wing + I_m/N` the
-    /// angular momentum per stroke speed of the wing and rotor, `Ω'` the body's angular
-    /// acceleration about the stroke axis), held constant over the step.
+    /// about the stroke axis seen from the body frame: its inertial torque `c Ω'` (`c =
+    /// I_wing + I_m/N` the angular momentum per stroke speed of the wing and rotor, `Ω'` the
+    /// body's angular acceleration about the stroke axis) and its rate `Ω`, which the air
+    /// sees added to the stroke rate: the blade-element wing's drag torque and lift are
+    /// taken at the air-relative rate `φ' + Ω` ([`Mechanics::air_rate`]). Both are held
+    /// constant over the step.
     InFlight {
         /// This period's pole stops (empty in open air).
         stops: PoleStops,
@@ -120,6 +127,9 @@ pub enum Load {
         strings: Option<StringsLink>,
         /// `c Ω'` on the left-hand side (N·m).
         frame_torque: f64,
+        /// `Ω`, the body's angular velocity about the stroke axis (rad/s, right-handed
+        /// about it like `φ`).
+        frame_rate: f64,
     },
     /// The cage's poles in the swept path (compliant wing, friction; [`crate::plant::cage`]),
     /// optionally with the crossed strings. Each stop's impulses are integrated into
@@ -160,6 +170,7 @@ impl Load {
                 stops,
                 strings,
                 frame_torque,
+                ..
             } => {
                 frame_torque
                     + stops.torque(phi, omega)
@@ -305,10 +316,10 @@ impl Mechanics {
         let visc = self.viscous * omega;
         let aero = match &self.aero {
             Aero::Lumped => self.drag * omega.abs() * omega,
-            Aero::BladeElement(q) => q.drag_torque(omega),
+            Aero::BladeElement(q) => q.drag_torque(self.air_rate(omega)),
             // The dynamic pitch's drag depends on θ: added in `stage_pitched`.
             Aero::BladeElementExt(x) => match x.pitch {
-                None => x.qs.drag_torque(omega),
+                None => x.qs.drag_torque(self.air_rate(omega)),
                 Some(_) => 0.0,
             },
         };
@@ -348,7 +359,23 @@ impl Mechanics {
         }
     }
 
-    /// The wing's vertical lift at stroke speed `omega` (N; 0 for the lumped wing).
+    /// The stroke rate the air sees for a stroke rate `omega` relative to the shaft's
+    /// frame (rad/s): `omega` plus the body's rate about the stroke axis of
+    /// [`Load::InFlight`], `omega` itself under every other load (bench, pair, trackway).
+    /// The blade-element wing's drag torque and lift are taken at it inside the RK4 stages
+    /// (the lumped wing never flies and keeps `omega`; the dynamic pitch is refused in
+    /// flight and keeps `omega` too).
+    #[inline]
+    #[must_use]
+    pub fn air_rate(&self, omega: f64) -> f64 {
+        match self.load {
+            Load::InFlight { frame_rate, .. } => omega + frame_rate,
+            _ => omega,
+        }
+    }
+
+    /// The wing's vertical lift at stroke speed `omega` through the air (N; 0 for the
+    /// lumped wing). Inside its own RK4 the wing passes [`Self::air_rate`].
     #[inline]
     #[must_use]
     pub fn lift(&self, omega: f64) -> f64 {
@@ -487,8 +514,10 @@ impl Mechanics {
             Aero::BladeElement(q) => self.drag + q.drag_bound(),
             Aero::BladeElementExt(x) => self.drag + x.qs.drag_bound(),
         };
+        // The drag's slope is taken at the larger of the shaft's and the air's rate.
+        let rate = s.omega.abs().max(self.air_rate(s.omega).abs());
         let mut c = self.viscous
-            + 2.0 * drag * s.omega.abs()
+            + 2.0 * drag * rate
             + self.coulomb / COULOMB_SMOOTHING_RAD_S
             + extra_damping;
         let mut k = self.stiffness;
@@ -554,7 +583,7 @@ impl Mechanics {
                 p[3],
                 l * omega,
                 l,
-                self.lift(omega),
+                self.lift(self.air_rate(omega)),
             ],
         )
     }
@@ -645,7 +674,7 @@ impl Mechanics {
             None => (
                 [(tau - passive - mesh) / self.inertia, 0.0],
                 PitchForces::default(),
-                x.qs.lift(omega),
+                x.qs.lift(self.air_rate(omega)),
             ),
         };
         let td = p.theta_dot;
@@ -771,6 +800,143 @@ mod tests {
         let t = n as f64 * h;
         assert!((s.phi - 0.5 * (wn * t).cos()).abs() < 1e-6);
         assert!((m.stored_energy(s) - e0).abs() / e0 < 1e-9);
+    }
+
+    /// A blade-element wing (the blade-element module's test wing: rectangular, 70 mm,
+    /// 25 mm chord, 45° stop) on a flywheel of 1 kg·m², so that the stroke rate is constant
+    /// over a 1 µs step to 2e-10 relative (drag torque ≲ 0.06 N·m at the test's 500 rad/s).
+    fn flywheel_wing() -> (Mechanics, QuasiSteady) {
+        use crate::plant::blade_element::{BladeElementWing, Planform};
+        let w = BladeElementWing {
+            planform: Planform::Rectangular,
+            root_offset: 7.5e-3,
+            length: 70e-3,
+            chord: 25e-3,
+            cut_fraction: 0.0,
+            membrane_density: 0.05,
+            spar_density: 5e-4,
+            hub_inertia: 22e-9,
+            air_density: 1.2,
+            hinge_stiffness: 2e-3,
+            pitch_stop: 45f64.to_radians(),
+            elements: 400,
+        };
+        let q = w.aero();
+        let m = Mechanics {
+            inertia: 1.0,
+            stiffness: 0.0,
+            aero: Aero::BladeElement(q),
+            ..mech()
+        };
+        (m, q)
+    }
+
+    fn in_flight(frame_rate: f64) -> Load {
+        Load::InFlight {
+            stops: PoleStops::default(),
+            strings: None,
+            frame_torque: 0.0,
+            frame_rate,
+        }
+    }
+
+    // In flight the air sees the stroke rate plus the body's yaw rate: the drag torque and
+    // the lift are the closed forms ½ρS₃C_D(45°)|φ'+Ω|(φ'+Ω) and ½ρS₂C_L(45°)(φ'+Ω)² (the
+    // hinge on its 45° stop at both air rates, so the coefficients are the robofly fits'
+    // exact values). Expected values from the wing's moments, not from the table; the
+    // tolerance 1e-9 is the flywheel's rate change over the step (rk4 weights exact).
+    #[test]
+    fn in_flight_drag_and_lift_see_the_air_relative_rate() {
+        use crate::plant::blade_element::{drag_coefficient, lift_coefficient};
+        let (m0, q) = flywheel_wing();
+        let top = q.omega2_stop.sqrt();
+        let a45 = 45f64.to_radians();
+        for (omega, yaw) in [
+            (2.0 * top, 0.3 * top),
+            (-2.5 * top, 0.4 * top),
+            (3.0 * top, -3.0 * top - 2.0 * top),
+        ] {
+            let m = Mechanics {
+                load: in_flight(yaw),
+                ..m0
+            };
+            let air = omega + yaw;
+            assert!(air * air > q.omega2_stop, "on the stop at {air}");
+            let drag = q.half_rho_s3 * drag_coefficient(a45) * air.abs() * air;
+            let lift = q.half_rho_s2 * lift_coefficient(a45) * air * air;
+            let s = MechState { phi: 0.0, omega };
+            // The stroke's acceleration is the drag torque's alone (no spring at φ = 0, no
+            // friction): −τ_aero(φ' + Ω)/I.
+            let acc = m.accel(s, 0.0);
+            assert!(
+                ((-acc * m.inertia) / drag - 1.0).abs() < 1e-9,
+                "{acc} vs {drag}"
+            );
+            let (mut s1, mut e) = (s, MechEnergy::default());
+            // Over 1 µs the flywheel's rate changes by τ h / I ≲ 6e-8 rad/s, ≲ 2e-10 of it.
+            let h = 1e-6;
+            m.rk4_step(&mut s1, &mut e, h, |_, _| 0.0);
+            assert!(
+                (e.lift_impulse / h / lift - 1.0).abs() < 1e-9,
+                "{} vs {lift}",
+                e.lift_impulse / h
+            );
+            // The air's work on the shaft in the body frame: τ_aero(φ' + Ω) φ'.
+            assert!((e.aero / h / (drag * omega) - 1.0).abs() < 1e-9);
+            // The same wing without the body's rate gives the closed form at φ'.
+            let m_free = Mechanics {
+                load: in_flight(0.0),
+                ..m0
+            };
+            let d0 = q.half_rho_s3 * drag_coefficient(a45) * omega.abs() * omega;
+            assert!(((-m_free.accel(s, 0.0)) / d0 - 1.0).abs() < 1e-9);
+        }
+    }
+
+    // With the body's rate and torque zero, a wing in flight is bit-identical to the free
+    // wing (state and every ledger entry over 2000 steps of a driven stroke with the spring,
+    // friction and the stop): the air-relative rate changes nothing on the bench, the pair
+    // or the trackway, where it is never set.
+    #[test]
+    fn in_flight_without_body_rate_is_bit_identical_to_free() {
+        let (m0, _) = flywheel_wing();
+        let base = Mechanics {
+            inertia: 1141e-9,
+            stiffness: 12.9e-3,
+            viscous: 1.5e-5,
+            coulomb: 2e-4,
+            stop_angle: 1.2,
+            stop_damping: 1e-3,
+            ..m0
+        };
+        let fl = Mechanics {
+            load: in_flight(0.0),
+            ..base
+        };
+        let (mut a, mut b) = (
+            MechState {
+                phi: 0.1,
+                omega: 50.0,
+            },
+            MechState {
+                phi: 0.1,
+                omega: 50.0,
+            },
+        );
+        let (mut ea, mut eb) = (MechEnergy::default(), MechEnergy::default());
+        let drive = |t: f64, w: f64| 2e-2 * (140.0 * t).sin() - 1e-5 * w;
+        for k in 0..2000 {
+            let t0 = f64::from(k) * 2e-5;
+            base.rk4_step(&mut a, &mut ea, 2e-5, |t, w| drive(t0 + t, w));
+            fl.rk4_step(&mut b, &mut eb, 2e-5, |t, w| drive(t0 + t, w));
+        }
+        assert!(
+            ea.lift_impulse > 0.0 && ea.stop > 0.0,
+            "lift and stop exercised"
+        );
+        assert_eq!(a, b);
+        assert_eq!(ea, eb);
+        assert_eq!(base.eigen_bound(a, true, 0.0), fl.eigen_bound(b, true, 0.0));
     }
 
     // With damping, the stored energy lost equals the integrated dissipation (ledger
