@@ -34,7 +34,16 @@ fn log(
     name: &str,
     edit: impl FnOnce(&mut dsa_sim::config::params::Params),
 ) -> std::path::PathBuf {
-    let mut s = lumped();
+    log_of(lumped(), dir, name, edit)
+}
+
+/// An MCAP log in `dir/name` of `base` edited by `edit`.
+fn log_of(
+    mut s: Scenario,
+    dir: &std::path::Path,
+    name: &str,
+    edit: impl FnOnce(&mut dsa_sim::config::params::Params),
+) -> std::path::PathBuf {
     s.edit(edit).unwrap();
     let run = simulate_with(
         &s,
@@ -161,25 +170,16 @@ fn identify_recovers_the_simulated_robot_from_a_chirp() {
 #[test]
 fn identify_on_a_blade_element_log_writes_a_lumped_robot() {
     let dir = tempfile::tempdir().unwrap();
-    let mut s = Scenario::defaults();
-    s.edit(|p| {
+    assert_eq!(
+        Scenario::defaults().params().wing.model,
+        WingModel::BladeElement
+    );
+    let path = log_of(Scenario::defaults(), dir.path(), "blade.mcap", |p| {
         chirp(p);
         p.sim.duration_s = 2.0;
         p.sim.analysis_window_s = 2.0;
         p.sync.chirp_duration_s = 2.0;
-    })
-    .unwrap();
-    assert_eq!(s.params().wing.model, WingModel::BladeElement);
-    let run = simulate_with(
-        &s,
-        &RunOptions {
-            record: true,
-            progress: None,
-        },
-    )
-    .unwrap();
-    let path = dir.path().join("blade.mcap");
-    write_mcap(&run, &path).unwrap();
+    });
     let id = identify_file(&path, &IdentifyOptions::default()).unwrap();
     let robot = id.robot.expect("physical parameters");
     assert_eq!(robot.params().wing.model, WingModel::Lumped);

@@ -798,25 +798,32 @@ impl PitchDynamics {
     }
 }
 
+/// The unit tests' wing (70 mm, 25 mm chord, 45° pitch stop), also used by the wing loop's
+/// tests in [`crate::plant::wing`].
+#[cfg(test)]
+pub(crate) fn test_wing(planform: Planform) -> BladeElementWing {
+    BladeElementWing {
+        planform,
+        root_offset: 7.5e-3,
+        length: 70e-3,
+        chord: 25e-3,
+        cut_fraction: 0.0,
+        membrane_density: 0.05,
+        spar_density: 5e-4,
+        hub_inertia: 22e-9,
+        air_density: 1.2,
+        hinge_stiffness: 2e-3,
+        pitch_stop: 45f64.to_radians(),
+        elements: 400,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn wing(planform: Planform) -> BladeElementWing {
-        BladeElementWing {
-            planform,
-            root_offset: 7.5e-3,
-            length: 70e-3,
-            chord: 25e-3,
-            cut_fraction: 0.0,
-            membrane_density: 0.05,
-            spar_density: 5e-4,
-            hub_inertia: 22e-9,
-            air_density: 1.2,
-            hinge_stiffness: 2e-3,
-            pitch_stop: 45f64.to_radians(),
-            elements: 400,
-        }
+        test_wing(planform)
     }
 
     fn rel(a: f64, b: f64) -> f64 {

@@ -806,21 +806,8 @@ mod tests {
     /// 25 mm chord, 45° stop) on a flywheel of 1 kg·m², so that the stroke rate is constant
     /// over a 1 µs step to 2e-10 relative (drag torque ≲ 0.06 N·m at the test's 500 rad/s).
     fn flywheel_wing() -> (Mechanics, QuasiSteady) {
-        use crate::plant::blade_element::{BladeElementWing, Planform};
-        let w = BladeElementWing {
-            planform: Planform::Rectangular,
-            root_offset: 7.5e-3,
-            length: 70e-3,
-            chord: 25e-3,
-            cut_fraction: 0.0,
-            membrane_density: 0.05,
-            spar_density: 5e-4,
-            hub_inertia: 22e-9,
-            air_density: 1.2,
-            hinge_stiffness: 2e-3,
-            pitch_stop: 45f64.to_radians(),
-            elements: 400,
-        };
+        use crate::plant::blade_element::{test_wing, Planform};
+        let w = test_wing(Planform::Rectangular);
         let q = w.aero();
         let m = Mechanics {
             inertia: 1.0,
