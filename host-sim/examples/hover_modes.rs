@@ -43,8 +43,10 @@ fn print_report(r: &ModeReport) {
         };
         for (part, jac) in [
             ("wings", h.wings),
+            ("wings captive", r.captive_wings),
             ("dampers", h.dampers),
             ("total", h.total()),
+            ("total captive", r.captive_wings + h.dampers),
         ] {
             let m = h.axis_of(axis, &jac);
             let (b, s, k) = m.lumped();
@@ -55,6 +57,8 @@ fn print_report(r: &ModeReport) {
             );
         }
         let all: Vec<String> = a.model.eigenvalues().iter().map(eig).collect();
+        let cap: Vec<String> = a.captive_model.eigenvalues().iter().map(eig).collect();
+        println!("{name}: captive eigenvalues {}", cap.join(", "));
         println!(
             "{name}: frozen eigenvalues {} | kinematic M_tilt {:+.3e} N m/rad -> {} | all unresolved {:+.3e} -> {} | nonlinear {:?}: {}",
             all.join(", "),

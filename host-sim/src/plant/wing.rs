@@ -28,10 +28,11 @@
 //!   A hand's [`Hold`] (issue 9's catch, [`crate::plant::hold`]) acts on top of it and is
 //!   booked with it. Its work `∫ τ_load φ' dt` (energy leaving the wing into the load) and
 //!   impulse `∫ τ_load dt` are integrated with the other power terms.
-//! - On the free-flying body ([`Load::InFlight`]) the shaft's frame turns: the load adds
+//! - On the free-flying body ([`Load::InFlight`]) the shaft's frame moves: the load adds
 //!   the frame torque `c Ω'`, and the blade-element wing's drag torque and lift are taken at
-//!   the air-relative rate `φ' + Ω` ([`Mechanics::air_rate`]); the aero power term is then
-//!   the air's work on the shaft in the body frame, `τ_aero(φ' + Ω) φ'`.
+//!   the air-relative rate `φ' + Ω + u·ê(φ)/r_cp` ([`FrameMotion`], [`Mechanics::air_rate`]:
+//!   the body's yaw rate and its velocity at the shaft along the blade's motion); the aero
+//!   power term is then the air's work on the shaft in the body frame, `τ_aero(air rate) φ'`.
 //!
 //! Integration is classical RK4, with the motor torque supplied by the caller as a function
 //! of time within the step and of the stage velocity. The power terms (shaft, viscous, aero,
@@ -52,6 +53,34 @@ pub const COULOMB_SMOOTHING_RAD_S: f64 = 0.5;
 /// 2.5 leaves a margin for the nonlinear terms (stop, clamp, `tanh`) that the linearised
 /// bound only approximates.
 pub const RK4_STABLE_H_LAMBDA: f64 = 2.5;
+
+/// The body's motion as one wing's air sees it on the free-flying body, held over a step
+/// (in that wing's stroke frame: z the stroke axis, x the span at `φ = 0`).
+///
+/// The blade's speed through the air at the centre of pressure `r_cp` is `r_cp (φ' + Ω) +
+/// u·ê(φ)`, `ê = (−sin φ, cos φ, 0)` the blade's direction of motion and `u` the body's
+/// velocity at the shaft (its translation, and its rotation's motion of the shaft point):
+/// as a stroke rate, [`Self::air_rate`] `= φ' + Ω + (u_y cos φ − u_x sin φ)/r_cp`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameMotion {
+    /// `Ω`, the body's angular velocity about the stroke axis (rad/s, right-handed about it
+    /// like `φ`).
+    pub rate: f64,
+    /// `(u_x, u_y)/r_cp`: the body's velocity at the shaft in the stroke plane (stroke frame)
+    /// over the wing's centre-of-pressure radius (rad/s).
+    pub velocity: [f64; 2],
+}
+
+impl FrameMotion {
+    /// The stroke rate the air sees at stroke angle `phi` for a stroke rate `omega` relative
+    /// to the shaft's frame (rad/s).
+    #[inline]
+    #[must_use]
+    pub fn air_rate(&self, phi: f64, omega: f64) -> f64 {
+        let (s, c) = phi.sin_cos();
+        omega + self.rate + (c * self.velocity[1] - s * self.velocity[0])
+    }
+}
 
 /// The crossed strings as seen from one shaft, the other wing's state frozen for the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,10 +145,10 @@ pub enum Load {
     /// in open air) and the crossed strings as in [`Load::Poles`], plus the body's rotation
     /// about the stroke axis seen from the body frame: its inertial torque `c Ω'` (`c =
     /// I_wing + I_m/N` the angular momentum per stroke speed of the wing and rotor, `Ω'` the
-    /// body's angular acceleration about the stroke axis) and its rate `Ω`, which the air
-    /// sees added to the stroke rate: the blade-element wing's drag torque and lift are
-    /// taken at the air-relative rate `φ' + Ω` ([`Mechanics::air_rate`]). Both are held
-    /// constant over the step.
+    /// body's angular acceleration about the stroke axis), and the body's motion the air
+    /// sees added to the stroke ([`FrameMotion`]: its rate `Ω` and its velocity at the
+    /// shaft): the blade-element wing's drag torque and lift are taken at the air-relative
+    /// rate ([`Mechanics::air_rate`]). Both are held constant over the step.
     InFlight {
         /// This period's pole stops (empty in open air).
         stops: PoleStops,
@@ -127,9 +156,8 @@ pub enum Load {
         strings: Option<StringsLink>,
         /// `c Ω'` on the left-hand side (N·m).
         frame_torque: f64,
-        /// `Ω`, the body's angular velocity about the stroke axis (rad/s, right-handed
-        /// about it like `φ`).
-        frame_rate: f64,
+        /// The body's rate about the stroke axis and velocity at the shaft.
+        frame: FrameMotion,
     },
     /// The cage's poles in the swept path (compliant wing, friction; [`crate::plant::cage`]),
     /// optionally with the crossed strings. Each stop's impulses are integrated into
@@ -316,10 +344,10 @@ impl Mechanics {
         let visc = self.viscous * omega;
         let aero = match &self.aero {
             Aero::Lumped => self.drag * omega.abs() * omega,
-            Aero::BladeElement(q) => q.drag_torque(self.air_rate(omega)),
+            Aero::BladeElement(q) => q.drag_torque(self.air_rate(phi, omega)),
             // The dynamic pitch's drag depends on θ: added in `stage_pitched`.
             Aero::BladeElementExt(x) => match x.pitch {
-                None => x.qs.drag_torque(self.air_rate(omega)),
+                None => x.qs.drag_torque(self.air_rate(phi, omega)),
                 Some(_) => 0.0,
             },
         };
@@ -359,17 +387,17 @@ impl Mechanics {
         }
     }
 
-    /// The stroke rate the air sees for a stroke rate `omega` relative to the shaft's
-    /// frame (rad/s): `omega` plus the body's rate about the stroke axis of
-    /// [`Load::InFlight`], `omega` itself under every other load (bench, pair, trackway).
-    /// The blade-element wing's drag torque and lift are taken at it inside the RK4 stages
-    /// (the lumped wing never flies and keeps `omega`; the dynamic pitch is refused in
-    /// flight and keeps `omega` too).
+    /// The stroke rate the air sees at stroke angle `phi` for a stroke rate `omega` relative
+    /// to the shaft's frame (rad/s): [`FrameMotion::air_rate`] of [`Load::InFlight`],
+    /// `omega` itself under every other load (bench, pair, trackway). The blade-element
+    /// wing's drag torque and lift are taken at it inside the RK4 stages (the lumped wing
+    /// never flies and keeps `omega`; the dynamic pitch is refused in flight and keeps
+    /// `omega` too).
     #[inline]
     #[must_use]
-    pub fn air_rate(&self, omega: f64) -> f64 {
+    pub fn air_rate(&self, phi: f64, omega: f64) -> f64 {
         match self.load {
-            Load::InFlight { frame_rate, .. } => omega + frame_rate,
+            Load::InFlight { frame, .. } => frame.air_rate(phi, omega),
             _ => omega,
         }
     }
@@ -515,7 +543,7 @@ impl Mechanics {
             Aero::BladeElementExt(x) => self.drag + x.qs.drag_bound(),
         };
         // The drag's slope is taken at the larger of the shaft's and the air's rate.
-        let rate = s.omega.abs().max(self.air_rate(s.omega).abs());
+        let rate = s.omega.abs().max(self.air_rate(s.phi, s.omega).abs());
         let mut c = self.viscous
             + 2.0 * drag * rate
             + self.coulomb / COULOMB_SMOOTHING_RAD_S
@@ -583,7 +611,7 @@ impl Mechanics {
                 p[3],
                 l * omega,
                 l,
-                self.lift(self.air_rate(omega)),
+                self.lift(self.air_rate(phi, omega)),
             ],
         )
     }
@@ -674,7 +702,7 @@ impl Mechanics {
             None => (
                 [(tau - passive - mesh) / self.inertia, 0.0],
                 PitchForces::default(),
-                x.qs.lift(self.air_rate(omega)),
+                x.qs.lift(self.air_rate(phi, omega)),
             ),
         };
         let td = p.theta_dot;
@@ -823,7 +851,10 @@ mod tests {
             stops: PoleStops::default(),
             strings: None,
             frame_torque: 0.0,
-            frame_rate,
+            frame: FrameMotion {
+                rate: frame_rate,
+                velocity: [0.0; 2],
+            },
         }
     }
 
@@ -877,6 +908,69 @@ mod tests {
             };
             let d0 = q.half_rho_s3 * drag_coefficient(a45) * omega.abs() * omega;
             assert!(((-m_free.accel(s, 0.0)) / d0 - 1.0).abs() < 1e-9);
+        }
+    }
+
+    // The body's velocity at the shaft enters as the blade's speed through the air at the
+    // centre of pressure: the expected rate is computed here from the geometry, the
+    // centre of pressure's position p(φ) = r_cp (cos φ, sin φ) differentiated numerically
+    // (central difference, step 1e-6 rad: error ~1e-12 relative) plus the body's velocity,
+    // projected on the blade's direction of motion ê = ẑ × p/|p|, over r_cp. The drag torque
+    // is then the closed form at that rate (flywheel wing, hinge on its 45° stop; 1e-9 as
+    // in the test above) and the lift impulse too.
+    #[test]
+    fn in_flight_drag_and_lift_see_the_body_velocity_along_the_blade() {
+        use crate::plant::blade_element::{drag_coefficient, lift_coefficient};
+        let (m0, q) = flywheel_wing();
+        let top = q.omega2_stop.sqrt();
+        let r_cp = q.half_rho_s3 / q.half_rho_s2;
+        let a45 = 45f64.to_radians();
+        for (phi, omega, rate, u) in [
+            (0.3, 2.0 * top, 0.2 * top, [0.7, -1.1]),
+            (-1.0, -2.5 * top, 0.0, [-1.5, 0.4]),
+            (1.2, 3.0 * top, -0.1 * top, [2.0, 2.0]),
+        ] {
+            let frame = FrameMotion {
+                rate,
+                velocity: [u[0] / r_cp, u[1] / r_cp],
+            };
+            let m = Mechanics {
+                load: Load::InFlight {
+                    stops: PoleStops::default(),
+                    strings: None,
+                    frame_torque: 0.0,
+                    frame,
+                },
+                ..m0
+            };
+            let p = |a: f64| [r_cp * a.cos(), r_cp * a.sin()];
+            let d = 1e-6;
+            let (pp, pm) = (p(phi + d), p(phi - d));
+            // The blade's velocity relative to the body at φ' = omega + rate (the yaw turns
+            // it with the stroke), plus the body's velocity at the shaft.
+            let w = omega + rate;
+            let vel = [
+                (pp[0] - pm[0]) / (2.0 * d) * w + u[0],
+                (pp[1] - pm[1]) / (2.0 * d) * w + u[1],
+            ];
+            let e = [-phi.sin(), phi.cos()];
+            let air = (vel[0] * e[0] + vel[1] * e[1]) / r_cp;
+            assert!(
+                (m.air_rate(phi, omega) / air - 1.0).abs() < 1e-9,
+                "{} vs {air}",
+                m.air_rate(phi, omega)
+            );
+            assert!(air * air > q.omega2_stop, "on the stop at {air}");
+            let drag = q.half_rho_s3 * drag_coefficient(a45) * air.abs() * air;
+            let s = MechState { phi, omega };
+            assert!(((-m.accel(s, 0.0) * m.inertia) / drag - 1.0).abs() < 1e-9);
+            let (mut s1, mut e1) = (s, MechEnergy::default());
+            let h = 1e-6;
+            m.rk4_step(&mut s1, &mut e1, h, |_, _| 0.0);
+            // Over 1 µs φ moves by ≲ 5e-4 rad: the lift at the step's mean air rate, to the
+            // step's change of the projected velocity (≲ 1e-3 relative at these rates).
+            let lift = q.half_rho_s2 * lift_coefficient(a45) * air * air;
+            assert!((e1.lift_impulse / h / lift - 1.0).abs() < 2e-3);
         }
     }
 

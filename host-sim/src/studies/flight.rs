@@ -39,7 +39,7 @@ use crate::plant::cage::{Cage, PoleStops, WingFrame};
 use crate::plant::coupling::Side;
 use crate::plant::dampers::{Damper, Dampers};
 use crate::plant::trackway::G;
-use crate::plant::wing::{Aero, Load, MechState, StringsLink};
+use crate::plant::wing::{Aero, FrameMotion, Load, MechState, StringsLink};
 use crate::plant::Plant;
 use crate::sim::run::check_finite;
 use crate::sim::{Run, RunOptions, ScenarioLoop, Summary};
@@ -61,6 +61,18 @@ pub struct Release {
     pub roll_rad: f64,
     /// Pitch about the body's y (rad).
     pub pitch_rad: f64,
+}
+
+/// A captive flight's prescribed body motion ([`simulate_captive`]): from the release on
+/// the body stays at the upright release pose while the air sees it moving at `velocity`
+/// and turning at `omega` (both body frame), as on a wind-tunnel balance (translation) or a
+/// rotary balance (rotation). The wings, motors and controllers run free.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Captive {
+    /// Velocity of the centre of mass (body frame, m/s).
+    pub velocity: Vector3<f64>,
+    /// Angular velocity (body frame, rad/s).
+    pub omega: Vector3<f64>,
 }
 
 /// How a flight ended.
@@ -168,11 +180,12 @@ pub struct FlightRun {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WingPeriod {
     /// The wing's own lift over the period: its lift impulse over the period / T (N),
-    /// taken at the air-relative stroke rate `φ' + frame_rate`.
+    /// taken at the air-relative stroke rate `frame.air_rate(φ, φ')`.
     pub lift: f64,
-    /// The body's rate about the stroke axis the wing's own lift and drag torque were
-    /// taken at over the period (rad/s; [`Load::InFlight`]'s `frame_rate`).
-    pub frame_rate: f64,
+    /// The body's motion the wing's own lift and drag torque were taken at over the period
+    /// ([`Load::InFlight`]'s `frame`: its rate about the stroke axis and its velocity at
+    /// the shaft).
+    pub frame: FrameMotion,
     /// Stroke state at the period's start.
     pub start: MechState,
     /// Stroke state at the period's end.
@@ -308,6 +321,33 @@ impl Airframe {
         let z = Vector3::z();
         Matrix3::from_columns(&[x, z.cross(&x), z])
     }
+
+    /// The body's motion as wing `i`'s air sees it ([`FrameMotion`]), for the body moving
+    /// at `v_body` (centre of mass, body frame, m/s) and `omega` (body frame, rad/s): the
+    /// rate about the stroke axis, and the velocity of the shaft point `v + ω × hinge` in
+    /// the stroke plane over the centre-of-pressure radius (zero without one).
+    #[must_use]
+    pub fn frame_motion(
+        &self,
+        i: usize,
+        v_body: &Vector3<f64>,
+        omega: &Vector3<f64>,
+    ) -> FrameMotion {
+        let rs = self.stroke_frame(i);
+        let rate = omega.dot(&(rs * Vector3::z()));
+        if self.pressure_centre.radius <= 0.0 {
+            return FrameMotion {
+                rate,
+                velocity: [0.0; 2],
+            };
+        }
+        let u =
+            rs.transpose() * (v_body + omega.cross(&self.hinge[i])) / self.pressure_centre.radius;
+        FrameMotion {
+            rate,
+            velocity: [u.x, u.y],
+        }
+    }
 }
 
 /// The two wings' scenarios `(left, right)` of a flight scenario: as on the trackway
@@ -358,11 +398,45 @@ pub fn simulate_flight(
             return Err(SimError::invalid(name, v, "must be a finite number"));
         }
     }
+    fly_either(s, release, None, opts)
+}
+
+/// A captive flight of `s` ([`Captive`]): released upright on the axis, the body then held
+/// at its release pose with the air seeing it move as `c` prescribes, the wings free. The
+/// run is recorded (`opts.record` is taken as true): [`FlightRun::wing_periods`] with
+/// [`wing_load`] at `c`'s motion give the wings' load on the body in every period, which is
+/// what the captive body feels (the hover-mode slopes with the strokes free to respond,
+/// [`crate::studies::hover_modes`]). Errors: a non-finite motion (named), and those of
+/// [`simulate_flight`].
+pub fn simulate_captive(
+    s: &Scenario,
+    c: &Captive,
+    opts: &RunOptions<'_>,
+) -> Result<FlightRun, SimError> {
+    for (v, name) in [(c.velocity, "captive.velocity"), (c.omega, "captive.omega")] {
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(SimError::invalid(name, v.norm(), "must be finite"));
+        }
+    }
+    let opts = RunOptions {
+        record: true,
+        progress: opts.progress,
+    };
+    fly_either(s, &Release::default(), Some(c), &opts)
+}
+
+fn fly_either(
+    s: &Scenario,
+    release: &Release,
+    captive: Option<&Captive>,
+    opts: &RunOptions<'_>,
+) -> Result<FlightRun, SimError> {
     let (ls, rs) = wing_scenarios(s)?;
     match s.fidelity() {
         Fidelity::Averaged => fly(
             s,
             release,
+            captive,
             &ls,
             &rs,
             ls.averaged_plant(),
@@ -372,6 +446,7 @@ pub fn simulate_flight(
         Fidelity::Switching => fly(
             s,
             release,
+            captive,
             &ls,
             &rs,
             ls.switching_plant(),
@@ -386,15 +461,17 @@ pub fn simulate_flight(
 ///
 /// The wing's own lift and drag over the period (`wp.lift`, the lift impulse over the
 /// period; the drag from the drag torque at the period's two ends) were taken at the
-/// air-relative stroke rate `φ' + Ω_w`, `Ω_w` = `wp.frame_rate` the body's rate about the
-/// stroke axis the wing loop held over the period. They are corrected for the rest of the
-/// body's motion at the centre of pressure: its velocity along the blade's direction of
-/// motion sets the blade's speed through the air, `ω_eff = ω + u/r_cp` (`u` includes the
-/// yaw part `Ω_z r_cp`), so lift and drag change by `½ρS₂C(α)(ω_eff² − (ω + Ω_w)²)` (the
-/// flapping counter-force of a translating, pitching or rolling body, first order in the
-/// period; the yaw part cancels when `omega` is the rate the wing loop used, as in the
-/// flight, and is not counted twice); its velocity along the stroke axis tilts the
-/// relative wind ([`StrokeLoad::at`]).
+/// air-relative stroke rate `ω_w = wp.frame.air_rate(φ, ω)`: the body's rate about the
+/// stroke axis and its velocity at the shaft that the wing loop held over the period
+/// ([`FrameMotion`]). They are corrected for the difference from the body's motion given
+/// here at the centre of pressure: its velocity along the blade's direction of motion sets
+/// the blade's speed through the air, `ω_eff = ω + u/r_cp` (`u` includes the yaw part
+/// `Ω_z r_cp`), so lift and drag change by `½ρS₂C(α)(ω_eff² − ω_w²)` (the flapping
+/// counter-force of a translating, pitching or rolling body, first order in the period).
+/// In the flight `v_body` and `omega` are the motion the wing loop was given, so the
+/// correction vanishes and nothing is counted twice; the hover-modes replay imposes a
+/// different motion and gets its slope from it. The velocity along the stroke axis tilts
+/// the relative wind ([`StrokeLoad::at`]).
 ///
 /// Returns `(force, torque, f_z)` for wing `i` (0 left, 1 right) of `af`, with the wing's
 /// own period `wp`, the body moving at `v_body` (centre of mass, body frame, m/s) and
@@ -413,10 +490,10 @@ pub fn wing_load(
     let phi = 0.5 * (a0.phi + a1.phi);
     let w = 0.5 * (a0.omega + a1.omega);
     // The air-relative rate the wing's own lift and drag were taken at.
-    let w_own = w + wp.frame_rate;
+    let w_own = wp.frame.air_rate(phi, w);
     let mut drag = if cp.radius > 0.0 {
-        0.5 * (qs.drag_torque(a0.omega + wp.frame_rate).abs()
-            + qs.drag_torque(a1.omega + wp.frame_rate).abs())
+        0.5 * (qs.drag_torque(wp.frame.air_rate(a0.phi, a0.omega)).abs()
+            + qs.drag_torque(wp.frame.air_rate(a1.phi, a1.omega)).abs())
             / cp.radius
     } else {
         0.0
@@ -473,10 +550,11 @@ pub fn flight_aero(ws: &Scenario) -> Result<QuasiSteady, SimError> {
     }
 }
 
-#[allow(clippy::too_many_lines)]
+#[allow(clippy::too_many_lines, clippy::too_many_arguments)]
 fn fly<P: Plant>(
     s: &Scenario,
     release: &Release,
+    captive: Option<&Captive>,
     ls: &Scenario,
     rs: &Scenario,
     lp: P,
@@ -557,7 +635,13 @@ fn fly<P: Plant>(
         // The body's yaw acceleration of the last period, about each (parallel) stroke axis,
         // and its yaw rate now (both stroke axes are the body z).
         let frame_torque = af.rotor_coupling * yaw_accel;
-        let frame_rate = st.omega.z;
+        // The body's motion as each wing's air sees it over this period (the body state
+        // at its start, also what the wing loads below take).
+        let v_body = st.pose.rotation.inverse() * st.velocity;
+        let frame = [
+            af.frame_motion(0, &v_body, &st.omega),
+            af.frame_motion(1, &v_body, &st.omega),
+        ];
         if let Some(c) = &cage {
             stops[0] = c.wing_stops(&af.wing_frame(0, &st.pose), a0.phi, &stops[0]);
             stops[1] = c.wing_stops(&af.wing_frame(1, &st.pose), b0.phi, &stops[1]);
@@ -574,13 +658,13 @@ fn fly<P: Plant>(
             stops: stops[0],
             strings: link(Side::Left, b0),
             frame_torque,
-            frame_rate,
+            frame: frame[0],
         });
         r.set_load(Load::InFlight {
             stops: stops[1],
             strings: link(Side::Right, a0),
             frame_torque,
-            frame_rate,
+            frame: frame[1],
         });
         let poles_before = [l.ledger().mech.poles, r.ledger().mech.poles];
         l.step(k);
@@ -592,16 +676,15 @@ fn fly<P: Plant>(
         let (fl, fr) = ((il - imp_l) / period, (ir - imp_r) / period);
         (imp_l, imp_r) = (il, ir);
         let rot = st.pose.rotation;
-        let v_body = rot.inverse() * st.velocity;
         let wp_l = WingPeriod {
             lift: fl,
-            frame_rate,
+            frame: frame[0],
             start: a0,
             end: a1,
         };
         let wp_r = WingPeriod {
             lift: fr,
-            frame_rate,
+            frame: frame[1],
             start: b0,
             end: b1,
         };
@@ -642,6 +725,15 @@ fn fly<P: Plant>(
                 held_at = pose(p.x, p.y, p.z, 0.0, 0.0, yaw);
             }
             st = BodyState::at_rest(if k < k_release { start } else { held_at });
+            yaw_accel = 0.0;
+        } else if let Some(c) = captive {
+            // Held at the release pose; the air sees the prescribed motion (its yaw rate
+            // constant: no frame torque).
+            st = BodyState {
+                pose: start,
+                velocity: start.rotation * c.velocity,
+                omega: c.omega,
+            };
             yaw_accel = 0.0;
         } else {
             let mut force = rot * (f_l + f_r + f_d) + gravity + pole_f[0] + pole_f[1];
@@ -741,8 +833,8 @@ fn fly<P: Plant>(
             rec.omega.push(st.omega);
             rec.lift.push([z_l, z_r]);
             rec.pitch.push([
-                lm.pitch(a1.omega + frame_rate),
-                rm.pitch(b1.omega + frame_rate),
+                lm.pitch(frame[0].air_rate(a1.phi, a1.omega)),
+                rm.pitch(frame[1].air_rate(b1.phi, b1.omega)),
             ]);
             rec.damper.push(f_d);
             rec.wing_torque.push(t_l + t_r);

@@ -35,6 +35,18 @@
 //! roots of the 3 × 3 system; [`coupled_eigenvalues`] those of the 6 × 6 system with the
 //! measured cross slopes (roll–pitch coupling through the wings) kept.
 //!
+//! # Frozen and captive slopes
+//!
+//! The replay holds the stroke kinematics as flown: it measures what the air does to the
+//! wings as they moved, not what the strokes do in answer to the body's motion. Since each
+//! wing's own stroke equation takes its drag and lift at the air-relative rate (the body's
+//! yaw rate and its velocity at the shaft, [`crate::plant::wing::FrameMotion`]), the
+//! strokes do answer: a drift along the stroke shifts its mean angle, one along the span
+//! changes the two strokes differently. [`captive_slopes`] measures the slopes with that
+//! answer included, from captive flights ([`simulate_captive`]: the body held upright, the
+//! air seeing it move at a prescribed velocity or rate, the wings free), as a wind-tunnel
+//! or rotary balance would. [`ModeReport`] gives both models' eigenvalues.
+//!
 //! The comparison with the nonlinear flight is [`fit_tilt_mode`]: the stroke-averaged tilt
 //! about one axis of a flight released with a small tilt, fitted by a damped sinusoid
 //! (or a real exponential) by least squares.
@@ -48,8 +60,8 @@ use crate::error::SimError;
 use crate::plant::trackway::G;
 use crate::sim::RunOptions;
 use crate::studies::flight::{
-    flight_aero, simulate_flight, wing_load, wing_scenarios, Airframe, FlightRun, Release,
-    WingPeriod,
+    flight_aero, simulate_captive, simulate_flight, wing_load, wing_scenarios, Airframe, Captive,
+    FlightRun, Release, WingPeriod,
 };
 
 /// How the slopes are measured.
@@ -351,6 +363,109 @@ fn check_options(o: &ModeOptions) -> Result<(), SimError> {
     Ok(())
 }
 
+/// How the captive slopes are measured ([`captive_slopes`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CaptiveOptions {
+    /// The averaging window after the release `(from, to)` (s), trimmed to whole stroke
+    /// cycles; it starts once the strokes have settled to the prescribed motion.
+    pub window_s: (f64, f64),
+    /// Body-speed step of the central differences (m/s).
+    pub speed_step: f64,
+    /// Body-rate step of the central differences (rad/s).
+    pub rate_step: f64,
+}
+
+impl Default for CaptiveOptions {
+    /// The window 0.3–0.8 s after the release (≈ 11 strokes; the stroke amplitude settles
+    /// within ≈ 0.1 s of a change of the motion), steps 0.05 m/s and 0.5 rad/s: large
+    /// enough that the strokes' response stands above the ADC noise's cycle-to-cycle
+    /// spread, small against the divergence's lateral speeds (≈ 0.5 m/s at 30°). Halving
+    /// them changes the roll and pitch slopes by a few % (test).
+    fn default() -> Self {
+        CaptiveOptions {
+            window_s: (0.3, 0.8),
+            speed_step: 0.05,
+            rate_step: 0.5,
+        }
+    }
+}
+
+/// The wings' load slopes with the strokes free to respond: captive flights of `s`
+/// ([`simulate_captive`]: the body held upright, the air seeing it move at the axial speed
+/// `base_speed` (body z, m/s) plus one step of one velocity or rate component, the wings,
+/// motors and controllers running free), each one's wing loads averaged over whole stroke
+/// cycles of the window and central-differenced. Where [`hover_slopes`] replays frozen
+/// stroke kinematics, these include what the strokes do in answer: a drift along the stroke
+/// shifts the stroke's mean angle (the drag of the half-stroke moving into the wind is the
+/// larger), one along the span changes the two strokes differently. Both drives fly the
+/// same seed in every run, so the ADC noise is common to the two sides of a difference.
+pub fn captive_slopes(
+    s: &Scenario,
+    base_speed: f64,
+    o: &CaptiveOptions,
+) -> Result<LoadJacobian, SimError> {
+    check_options(&ModeOptions {
+        window_s: o.window_s,
+        speed_step: o.speed_step,
+        rate_step: o.rate_step,
+    })?;
+    if !base_speed.is_finite() {
+        return Err(SimError::invalid(
+            "hover_modes.base_speed",
+            base_speed,
+            "must be finite",
+        ));
+    }
+    // Each captive flight lasts only past the window.
+    let mut s = s.clone();
+    s.edit(|p| p.flight.duration_s = o.window_s.1 + 0.05)?;
+    let s = &s;
+    let af = Airframe::of(s)?;
+    let (ls, _) = wing_scenarios(s)?;
+    let qs = flight_aero(&ls)?;
+    let period = s.period_s();
+    let base = Vector3::new(0.0, 0.0, base_speed);
+    let mean_load = |c: &Captive| -> Result<[f64; 6], SimError> {
+        let run = simulate_captive(s, c, &RunOptions::default())?;
+        let (k0, k1, _) = cycle_window(&run, o.window_s).ok_or_else(|| {
+            SimError::invalid(
+                KEY.flight.duration_s,
+                s.params().flight.duration_s,
+                "must cover the captive window with at least one whole stroke cycle",
+            )
+        })?;
+        let mut acc = [0.0; 6];
+        for p in &run.wing_periods[k0..k1] {
+            for (i, wp) in p.iter().enumerate() {
+                let (f, t, _) = load(&af, i, &qs, wp, &c.velocity, &c.omega, period);
+                for r in 0..3 {
+                    acc[r] += f[r];
+                    acc[r + 3] += t[r];
+                }
+            }
+        }
+        Ok(acc.map(|x| x / (k1 - k0) as f64))
+    };
+    let mut jac = LoadJacobian::zeros();
+    for c in 0..6 {
+        let step = if c < 3 { o.speed_step } else { o.rate_step };
+        let mut e = [Vector3::zeros(), Vector3::zeros()];
+        e[c / 3][c % 3] = step;
+        let lp = mean_load(&Captive {
+            velocity: base + e[0],
+            omega: e[1],
+        })?;
+        let lm = mean_load(&Captive {
+            velocity: base - e[0],
+            omega: -e[1],
+        })?;
+        for r in 0..6 {
+            jac[(r, c)] = (lp[r] - lm[r]) / (2.0 * step);
+        }
+    }
+    Ok(jac)
+}
+
 /// [`hover_slopes`] of an already recorded flight `run` of `s`.
 pub fn slopes_of_run(
     s: &Scenario,
@@ -580,6 +695,11 @@ pub struct AxisReport {
     pub unresolved_moment_per_tilt: f64,
     /// The least stable eigenvalue with that moment added to the model.
     pub with_unresolved: Eigen,
+    /// The linear model with the wings' captive slopes ([`captive_slopes`]: the strokes
+    /// free to respond) in place of the frozen ones, the dampers' kept.
+    pub captive_model: AxisModel,
+    /// Its least stable eigenvalue.
+    pub captive: Eigen,
     /// The nonlinear flight's fitted tilt mode (`None` if it could not be fitted).
     pub nonlinear: Option<TiltFit>,
     /// Outcome of that flight.
@@ -597,6 +717,8 @@ pub struct ModeReport {
     pub roll: AxisReport,
     /// The coupled 6 × 6 frozen-kinematics model's eigenvalues.
     pub coupled: Vec<Eigen>,
+    /// The wings' captive slopes ([`captive_slopes`] about the window's axial speed).
+    pub captive_wings: LoadJacobian,
 }
 
 /// Tilt at which the nonlinear fits stop (rad): 30°, far enough for a clean exponential,
@@ -619,6 +741,8 @@ pub fn mode_report(s: &Scenario, o: &ModeOptions, tilt: f64) -> Result<ModeRepor
         ));
     }
     let slopes = hover_slopes(s, o)?;
+    let captive_wings = captive_slopes(s, slopes.base_speed, &CaptiveOptions::default())?;
+    let captive_total = captive_wings + slopes.dampers;
     let stroke = stroke_periods(s, &slopes);
     let mut axes = Vec::new();
     for axis in [Axis::Pitch, Axis::Roll] {
@@ -644,9 +768,12 @@ pub fn mode_report(s: &Scenario, o: &ModeOptions, tilt: f64) -> Result<ModeRepor
             }
             .dominant()
         };
+        let captive_model = slopes.axis_of(axis, &captive_total);
         axes.push(AxisReport {
             model,
             frozen: model.dominant(),
+            captive_model,
+            captive: captive_model.dominant(),
             kinematic_moment_per_tilt: m_k,
             with_kinematics: with(m_k),
             unresolved_moment_per_tilt: m_t,
@@ -661,6 +788,7 @@ pub fn mode_report(s: &Scenario, o: &ModeOptions, tilt: f64) -> Result<ModeRepor
         pitch: axes[0],
         roll: axes[1],
         coupled,
+        captive_wings,
     })
 }
 
@@ -930,44 +1058,86 @@ mod tests {
     }
 
     // The lift-matched hover: the chassis made heavier so that the thrust at rest is
-    // 1.02 × weight; its upright flight then barely climbs (measured 0.08 m/s in the window,
-    // against 2.2 m/s for the default robot) and its thrust in the window is the weight to
-    // a few % (measured 95.3 / 96.9 mN).
+    // 1.02 × weight. Its own upright flight, from which the slopes are taken, has thrust at
+    // rest over weight within 3 % of 1.02 (measured 1.006: the heavier robot's window
+    // kinematics differ a little from the default robot's, which set the chassis) and it
+    // climbs far slower than the default robot (measured −0.25 m/s, falling as it pitches
+    // over in the window, against 2.2 m/s; asserted below 0.5 m/s).
     #[test]
-    fn lift_matched_hover_barely_climbs() {
+    fn lift_matched_hover_has_the_thrust_of_its_weight() {
         let s = open_air("sync", 0.8);
         let o = ModeOptions::default();
         let (h_s, chassis) = lift_matched(&s, 1.02, &o).expect("lift-matched");
         assert!(chassis > s.body().chassis_mass, "{chassis}");
         let h = hover_slopes(&h_s, &o).expect("slopes");
-        assert!((-0.05..0.2).contains(&h.climb), "{}", h.climb);
-        let ratio = h.thrust / (h.mass * G);
-        assert!((0.95..1.05).contains(&ratio), "{ratio}");
+        let ratio = h.thrust_at_rest / (h.mass * G);
+        assert!((ratio / 1.02 - 1.0).abs() < 0.03, "{ratio}");
+        assert!(h.climb < 0.5, "{}", h.climb);
     }
 
-    // The linear prediction against the nonlinear flight (sync, the default open-air robot,
-    // a 0.5° release tilt; docs/freeflight.md "the hover's modes"). Pinned as measured:
-    // the frozen-kinematics model says both axes decay, and pitch does decay in the flight,
-    // but roll grows (measured +2.36 /s; +2.19 before the wing's own aerodynamics saw the
-    // body's yaw rate); with the wings' moment per tilt that the frozen slopes leave out,
-    // measured in that flight, the roll model grows at +2.20 /s (+2.08 before). The
-    // tolerance, 25 % of the fitted rate, covers the fit's spread between drives and
-    // regimes (7 % here, 5 % dSA; 8 % sync and 31 % dSA at the lift-matched hover).
+    // The hover's modes (sync, the default open-air robot; docs/freeflight.md "the hover's
+    // modes", "The wing sees the body's translation"). Pinned as measured:
+    // - frozen stroke kinematics: pitch and roll both decay (−1.74 ± 2.32i, −1.74 /s);
+    // - captive slopes (the strokes free to answer the body's motion): a forward drift
+    //   shifts the strokes aft, so the pitch moment per forward speed changes sign (wings
+    //   and dampers: frozen −5.29e-5, captive +9.20e-5 N·s; the wings alone −1.10e-4 and
+    //   +3.48e-5) and pitch turns unstable (+1.61 /s; asserted > 0.5) — the upright flight
+    //   pitches over (stroke-averaged pitch 34.7° 1 s after the release, asserted > 15°;
+    //   before the wing saw the body's translation it stayed below 8°) and tips over at
+    //   1.89 s; halving the captive steps moves
+    //   the captive pitch root by 0.5 % (asserted < 5 %: the slopes are linear at these
+    //   steps);
+    // - roll stays stable in the captive model (−1.68 ± 0.53i), which holds the body's
+    //   yaw, while the flight's roll grows (+2.80 /s, a clean exponential, residual 0.007):
+    //   the roll divergence is the body's flapping-frequency yaw, which no captive slope
+    //   holds (the yaw-locked control of docs/freeflight.md).
     #[test]
-    fn linear_roll_prediction_needs_the_unresolved_moment() {
+    fn captive_slopes_turn_the_pitch_unstable() {
         let s = open_air("sync", 2.0);
         let r = mode_report(&s, &ModeOptions::default(), 0.5_f64.to_radians()).expect("report");
         assert!(r.pitch.frozen.re < 0.0 && r.roll.frozen.re < 0.0, "{r:?}");
-        let pitch = r.pitch.nonlinear.expect("pitch fit");
-        assert!(pitch.growth < 0.0, "{pitch:?}");
+        let (frozen_mu, captive_mu) = (
+            r.pitch.model.moment_per_speed,
+            r.pitch.captive_model.moment_per_speed,
+        );
+        assert!(
+            frozen_mu < 0.0 && captive_mu > 0.0,
+            "{frozen_mu} {captive_mu}"
+        );
+        assert!(r.pitch.captive.re > 0.5, "{:?}", r.pitch.captive);
+        assert!(r.roll.captive.re < 0.0, "{:?}", r.roll.captive);
         let roll = r.roll.nonlinear.expect("roll fit");
         assert!(roll.growth > 1.0 && roll.residual < 0.05, "{roll:?}");
-        assert!(r.roll.unresolved_moment_per_tilt > 0.0);
-        let pred = r.roll.with_unresolved;
-        assert!(pred.im == 0.0, "{pred:?}");
+        let half = CaptiveOptions {
+            speed_step: 0.025,
+            rate_step: 0.25,
+            ..CaptiveOptions::default()
+        };
+        let c2 = captive_slopes(&s, r.slopes.base_speed, &half).expect("half steps");
+        let p2 = r
+            .slopes
+            .axis_of(Axis::Pitch, &(c2 + r.slopes.dampers))
+            .dominant();
         assert!(
-            (pred.re / roll.growth - 1.0).abs() < 0.25,
-            "{pred:?} vs {roll:?}"
+            (p2.re / r.pitch.captive.re - 1.0).abs() < 0.05,
+            "{p2:?} vs {:?}",
+            r.pitch.captive
+        );
+        let run = simulate_flight(
+            &s,
+            &Release::default(),
+            &RunOptions {
+                record: true,
+                progress: None,
+            },
+        )
+        .expect("upright");
+        let k = ((run.release_s + 1.0) / s.period_s()).round() as usize;
+        let tilt = tilt_series(&run, Axis::Pitch, stroke_periods(&s, &r.slopes))[k];
+        assert!(tilt.to_degrees() > 15.0, "{}", tilt.to_degrees());
+        assert_eq!(
+            run.summary.outcome,
+            crate::studies::flight::FlightOutcome::TipOver
         );
     }
 
