@@ -113,12 +113,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         print_report(&mode_report(&s, &o, tilt_deg.to_radians())?);
         return Ok(());
     }
-    println!("| sail area × | offset mm | wake fraction | stroke plane mm | pitch frozen | roll frozen | pitch / roll unresolved M (N·m/rad) | pitch / roll with it | pitch / roll nonlinear growth (1/s) |");
+    println!("| sail area × | offset mm | wake fraction | stroke plane mm | pitch frozen | pitch captive | roll frozen | roll captive | pitch / roll nonlinear growth (1/s) |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for scale in [1.0, 2.0, 4.0] {
         for offset in [70.0, 100.0] {
             for wake in [0.25, 1.0] {
-                for plane in [15.0, 0.0, -15.0] {
+                for plane in [45.0, 30.0, 15.0, 0.0, -15.0] {
                     let mut c = s.clone();
                     c.edit(|p| {
                         p.damper.sail_width_mm *= scale;
@@ -133,13 +133,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             .map_or("–".to_string(), |f| format!("{:+.2}", f.growth))
                     };
                     println!(
-                        "| {scale} | {offset} | {wake} | {plane} | {} | {} | {:+.1e} / {:+.1e} | {} / {} | {} / {} |",
+                        "| {scale} | {offset} | {wake} | {plane} | {} | {} | {} | {} | {} / {} |",
                         eig(&r.pitch.frozen),
+                        eig(&r.pitch.captive),
                         eig(&r.roll.frozen),
-                        r.pitch.unresolved_moment_per_tilt,
-                        r.roll.unresolved_moment_per_tilt,
-                        eig(&r.pitch.with_unresolved),
-                        eig(&r.roll.with_unresolved),
+                        eig(&r.roll.captive),
                         g(&r.pitch),
                         g(&r.roll)
                     );
