@@ -419,3 +419,34 @@ fn wing_load_counts_the_body_motion_once() {
         );
     }
 }
+
+// Untethered open air with the stroke plane 25 mm above the chassis centre instead of 15
+// (`scenarios/fig7_trials_open_air_stroke_plane_25.toml`; docs/freeflight.md "The stroke
+// plane: an untethered dSA hover"): from the default release spread (tilt s.d. 2°, yaw
+// over the 60° sector, 10 mm offsets; seed 1) the dSA robot holds its attitude for the
+// 4 s in every one of 10 paired trials (measured 10/10; 50/50 for seeds 1, 2 and 3), the
+// synchronous robot mostly tips over (measured 1/10; 1–4 of 50). Asserted: the two Wilson
+// 95 % intervals do not overlap, the paper's criterion for its 9/12 against 2/12.
+#[test]
+fn higher_stroke_plane_gives_an_untethered_dsa_hover_that_sync_lacks() {
+    use dsa_core::controller::Mode;
+    use dsa_sim::studies::trials::{run_trials, TrialOptions};
+    let path = format!(
+        "{}/../scenarios/fig7_trials_open_air_stroke_plane_25.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let s = Scenario::from_toml_file(std::path::Path::new(&path)).expect("scenario");
+    let o = TrialOptions::default();
+    let dsa = run_trials(&s, Mode::Async, 10, &o).expect("dSA trials");
+    let sync = run_trials(&s, Mode::Sync, 10, &o).expect("sync trials");
+    eprintln!(
+        "stroke plane 25 mm: dSA {}/10 {:?}, sync {}/10 {:?}",
+        dsa.successes, dsa.wilson95, sync.successes, sync.wilson95
+    );
+    assert!(
+        dsa.wilson95[0] > sync.wilson95[1],
+        "dSA {:?} vs sync {:?}",
+        dsa.wilson95,
+        sync.wilson95
+    );
+}
