@@ -1141,6 +1141,30 @@ mod tests {
         );
     }
 
+    // The captive model as a prediction (sync, the stroke plane at 25 mm,
+    // `scenarios/fig7_trials_open_air_stroke_plane_25.toml`; docs/freeflight.md "The stroke
+    // plane"): there the captive pitch root (measured −1.22 ± 2.76i) and the flight's
+    // fitted pitch mode after a 0.5° pitch release (measured −1.21 /s at 2.35 rad/s over
+    // 0.1–2.5 s, residual 0.02) agree to 1 % in the decay rate and 17 % in the frequency,
+    // while the frozen model is unstable (+1.04 ± 5.24i). Asserted: both decay, the rates
+    // within 25 % and the frequencies within 25 %; the frozen root positive.
+    #[test]
+    fn captive_pitch_predicts_the_flight_at_a_higher_stroke_plane() {
+        let mut s = open_air("sync", 2.5);
+        s.edit(|p| p.body.stroke_plane_mm = 25.0).expect("edit");
+        let r = mode_report(&s, &ModeOptions::default(), 0.5_f64.to_radians()).expect("report");
+        let (cap, frozen) = (r.pitch.captive, r.pitch.frozen);
+        let fit = r.pitch.nonlinear.expect("pitch fit");
+        eprintln!("captive {cap:?} frozen {frozen:?} flight {fit:?}");
+        assert!(frozen.re > 0.0, "{frozen:?}");
+        assert!(cap.re < 0.0 && fit.growth < 0.0, "{cap:?} {fit:?}");
+        assert!((cap.re / fit.growth - 1.0).abs() < 0.25, "{cap:?} {fit:?}");
+        assert!(
+            (cap.im / fit.frequency - 1.0).abs() < 0.25,
+            "{cap:?} {fit:?}"
+        );
+    }
+
     // The lead's cubic: λ³ + (B/m + K/J)λ² + (BK − S²)/(mJ) λ + T S/(mJ) (module doc; one
     // drag slope at one height, T = mg). Exact to rounding.
     #[test]
