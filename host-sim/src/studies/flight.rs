@@ -334,17 +334,14 @@ impl Airframe {
         omega: &Vector3<f64>,
     ) -> FrameMotion {
         let rs = self.stroke_frame(i);
-        let rate = omega.dot(&(rs * Vector3::z()));
-        if self.pressure_centre.radius <= 0.0 {
-            return FrameMotion {
-                rate,
-                velocity: [0.0; 2],
-            };
-        }
-        let u =
-            rs.transpose() * (v_body + omega.cross(&self.hinge[i])) / self.pressure_centre.radius;
+        let r = self.pressure_centre.radius;
+        let u = if r > 0.0 {
+            rs.transpose() * (v_body + omega.cross(&self.hinge[i])) / r
+        } else {
+            Vector3::zeros()
+        };
         FrameMotion {
-            rate,
+            rate: omega.dot(&(rs * Vector3::z())),
             velocity: [u.x, u.y],
         }
     }

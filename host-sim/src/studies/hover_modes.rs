@@ -76,6 +76,23 @@ pub struct ModeOptions {
     pub rate_step: f64,
 }
 
+impl ModeOptions {
+    /// The captive slopes' options ([`captive_slopes`]): the window 0.3–0.8 s after the
+    /// release (≈ 11 strokes; the stroke amplitude settles within ≈ 0.1 s of a change of
+    /// the motion), steps 0.05 m/s and 0.5 rad/s: large enough that the strokes' response
+    /// stands above the ADC noise's cycle-to-cycle spread, small against the divergence's
+    /// lateral speeds (≈ 0.5 m/s at 30°). Halving them moves the captive pitch root by
+    /// 0.5 % (test).
+    #[must_use]
+    pub fn captive() -> Self {
+        ModeOptions {
+            window_s: (0.3, 0.8),
+            speed_step: 0.05,
+            rate_step: 0.5,
+        }
+    }
+}
+
 impl Default for ModeOptions {
     /// The window 0.2–0.7 s after the release (≈ 11 strokes at 22 Hz; the release
     /// transient tilts the upright-released body by up to 8° (sync) or 22° (dSA) there,
@@ -363,33 +380,6 @@ fn check_options(o: &ModeOptions) -> Result<(), SimError> {
     Ok(())
 }
 
-/// How the captive slopes are measured ([`captive_slopes`]).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct CaptiveOptions {
-    /// The averaging window after the release `(from, to)` (s), trimmed to whole stroke
-    /// cycles; it starts once the strokes have settled to the prescribed motion.
-    pub window_s: (f64, f64),
-    /// Body-speed step of the central differences (m/s).
-    pub speed_step: f64,
-    /// Body-rate step of the central differences (rad/s).
-    pub rate_step: f64,
-}
-
-impl Default for CaptiveOptions {
-    /// The window 0.3–0.8 s after the release (≈ 11 strokes; the stroke amplitude settles
-    /// within ≈ 0.1 s of a change of the motion), steps 0.05 m/s and 0.5 rad/s: large
-    /// enough that the strokes' response stands above the ADC noise's cycle-to-cycle
-    /// spread, small against the divergence's lateral speeds (≈ 0.5 m/s at 30°). Halving
-    /// them changes the roll and pitch slopes by a few % (test).
-    fn default() -> Self {
-        CaptiveOptions {
-            window_s: (0.3, 0.8),
-            speed_step: 0.05,
-            rate_step: 0.5,
-        }
-    }
-}
-
 /// The wings' load slopes with the strokes free to respond: captive flights of `s`
 /// ([`simulate_captive`]: the body held upright, the air seeing it move at the axial speed
 /// `base_speed` (body z, m/s) plus one step of one velocity or rate component, the wings,
@@ -399,16 +389,15 @@ impl Default for CaptiveOptions {
 /// shifts the stroke's mean angle (the drag of the half-stroke moving into the wind is the
 /// larger), one along the span changes the two strokes differently. Both drives fly the
 /// same seed in every run, so the ADC noise is common to the two sides of a difference.
+///
+/// `o`'s window is the captive flights' averaging window after the release (the strokes
+/// settled to the prescribed motion), its steps the differences' ([`ModeOptions::captive`]).
 pub fn captive_slopes(
     s: &Scenario,
     base_speed: f64,
-    o: &CaptiveOptions,
+    o: &ModeOptions,
 ) -> Result<LoadJacobian, SimError> {
-    check_options(&ModeOptions {
-        window_s: o.window_s,
-        speed_step: o.speed_step,
-        rate_step: o.rate_step,
-    })?;
+    check_options(o)?;
     if !base_speed.is_finite() {
         return Err(SimError::invalid(
             "hover_modes.base_speed",
@@ -741,7 +730,7 @@ pub fn mode_report(s: &Scenario, o: &ModeOptions, tilt: f64) -> Result<ModeRepor
         ));
     }
     let slopes = hover_slopes(s, o)?;
-    let captive_wings = captive_slopes(s, slopes.base_speed, &CaptiveOptions::default())?;
+    let captive_wings = captive_slopes(s, slopes.base_speed, &ModeOptions::captive())?;
     let captive_total = captive_wings + slopes.dampers;
     let stroke = stroke_periods(s, &slopes);
     let mut axes = Vec::new();
@@ -1108,10 +1097,10 @@ mod tests {
         assert!(r.roll.captive.re < 0.0, "{:?}", r.roll.captive);
         let roll = r.roll.nonlinear.expect("roll fit");
         assert!(roll.growth > 1.0 && roll.residual < 0.05, "{roll:?}");
-        let half = CaptiveOptions {
+        let half = ModeOptions {
             speed_step: 0.025,
             rate_step: 0.25,
-            ..CaptiveOptions::default()
+            ..ModeOptions::captive()
         };
         let c2 = captive_slopes(&s, r.slopes.base_speed, &half).expect("half steps");
         let p2 = r
