@@ -52,6 +52,7 @@
 //! (or a real exponential) by least squares.
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::config::params::KEY;
@@ -387,8 +388,9 @@ fn check_options(o: &ModeOptions) -> Result<(), SimError> {
 /// cycles of the window and central-differenced. Where [`hover_slopes`] replays frozen
 /// stroke kinematics, these include what the strokes do in answer: a drift along the stroke
 /// shifts the stroke's mean angle (the drag of the half-stroke moving into the wind is the
-/// larger), one along the span changes the two strokes differently. Both drives fly the
-/// same seed in every run, so the ADC noise is common to the two sides of a difference.
+/// larger), one along the span changes the two strokes differently. Every captive flight
+/// flies the scenario's seed, so the ADC noise is common to the two sides of a difference;
+/// the 12 flights run in parallel (rayon).
 ///
 /// `o`'s window is the captive flights' averaging window after the release (the strokes
 /// settled to the prescribed motion), its steps the differences' ([`ModeOptions::captive`]).
@@ -435,19 +437,27 @@ pub fn captive_slopes(
         }
         Ok(acc.map(|x| x / (k1 - k0) as f64))
     };
+    // The 12 captive flights (± a step of each component) are independent: in parallel.
+    let steps: Vec<(usize, f64, Captive)> = (0..12)
+        .map(|j| {
+            let (c, sign) = (j / 2, if j % 2 == 0 { 1.0 } else { -1.0 });
+            let step = if c < 3 { o.speed_step } else { o.rate_step };
+            let mut e = [Vector3::zeros(), Vector3::zeros()];
+            e[c / 3][c % 3] = sign * step;
+            let motion = Captive {
+                velocity: base + e[0],
+                omega: e[1],
+            };
+            (c, step, motion)
+        })
+        .collect();
+    let loads = steps
+        .par_iter()
+        .map(|(_, _, m)| mean_load(m))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut jac = LoadJacobian::zeros();
-    for c in 0..6 {
-        let step = if c < 3 { o.speed_step } else { o.rate_step };
-        let mut e = [Vector3::zeros(), Vector3::zeros()];
-        e[c / 3][c % 3] = step;
-        let lp = mean_load(&Captive {
-            velocity: base + e[0],
-            omega: e[1],
-        })?;
-        let lm = mean_load(&Captive {
-            velocity: base - e[0],
-            omega: -e[1],
-        })?;
+    for (pair, (lp, lm)) in steps.chunks(2).zip(loads.chunks(2).map(|l| (l[0], l[1]))) {
+        let (c, step, _) = pair[0];
         for r in 0..6 {
             jac[(r, c)] = (lp[r] - lm[r]) / (2.0 * step);
         }
