@@ -1164,6 +1164,34 @@ mod tests {
         );
     }
 
+    // Bad input to the captive measurement is refused by name before any flight: a
+    // non-finite prescribed motion (`captive.velocity`, `captive.omega`), a non-finite base
+    // speed, and options out of range (the same checks as the frozen slopes').
+    #[test]
+    fn captive_input_is_refused_by_name() {
+        let s = open_air("sync", 1.0);
+        let bad = Captive {
+            velocity: Vector3::new(f64::NAN, 0.0, 0.0),
+            omega: Vector3::zeros(),
+        };
+        let e = simulate_captive(&s, &bad, &RunOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("captive.velocity"), "{e}");
+        let bad = Captive {
+            velocity: Vector3::zeros(),
+            omega: Vector3::new(0.0, f64::INFINITY, 0.0),
+        };
+        let e = simulate_captive(&s, &bad, &RunOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("captive.omega"), "{e}");
+        let e = captive_slopes(&s, f64::NAN, &ModeOptions::captive()).unwrap_err();
+        assert!(e.to_string().contains("base_speed"), "{e}");
+        let o = ModeOptions {
+            speed_step: 0.0,
+            ..ModeOptions::captive()
+        };
+        let e = captive_slopes(&s, 2.0, &o).unwrap_err();
+        assert!(e.to_string().contains("speed_step"), "{e}");
+    }
+
     // The lead's cubic: λ³ + (B/m + K/J)λ² + (BK − S²)/(mJ) λ + T S/(mJ) (module doc; one
     // drag slope at one height, T = mg). Exact to rounding.
     #[test]
