@@ -338,16 +338,17 @@ fn pole_impulses(stops: &PoleStops, x: &[(f64, f64, f64); 4], acc: &mut PoleImpu
 
 impl Mechanics {
     /// Passive torque (everything except the motor) on the left-hand side, and the powers
-    /// `(viscous, aero, coulomb, stop_damping)` it dissipates.
+    /// `(viscous, aero, coulomb, stop_damping)` it dissipates; `air` is
+    /// [`Self::air_rate`]`(phi, omega)`, which the caller computes once per stage.
     #[inline]
-    fn passive(&self, phi: f64, omega: f64) -> (f64, [f64; 4]) {
+    fn passive(&self, phi: f64, omega: f64, air: f64) -> (f64, [f64; 4]) {
         let visc = self.viscous * omega;
         let aero = match &self.aero {
             Aero::Lumped => self.drag * omega.abs() * omega,
-            Aero::BladeElement(q) => q.drag_torque(self.air_rate(phi, omega)),
+            Aero::BladeElement(q) => q.drag_torque(air),
             // The dynamic pitch's drag depends on θ: added in `stage_pitched`.
             Aero::BladeElementExt(x) => match x.pitch {
-                None => x.qs.drag_torque(self.air_rate(phi, omega)),
+                None => x.qs.drag_torque(air),
                 Some(_) => 0.0,
             },
         };
@@ -374,8 +375,8 @@ impl Mechanics {
 
     /// [`Self::passive`] plus the load: total torque and the load torque.
     #[inline]
-    fn passive_loaded(&self, phi: f64, omega: f64) -> (f64, [f64; 4], f64) {
-        let (t, p) = self.passive(phi, omega);
+    fn passive_loaded(&self, phi: f64, omega: f64, air: f64) -> (f64, [f64; 4], f64) {
+        let (t, p) = self.passive(phi, omega, air);
         if matches!(self.load, Load::Free) && self.hold.is_none() {
             (t, p, 0.0)
         } else {
@@ -467,7 +468,11 @@ impl Mechanics {
     #[inline]
     #[must_use]
     pub fn accel(&self, s: MechState, tau_m: f64) -> f64 {
-        (tau_m - self.passive_loaded(s.phi, s.omega).0) / self.inertia
+        (tau_m
+            - self
+                .passive_loaded(s.phi, s.omega, self.air_rate(s.phi, s.omega))
+                .0)
+            / self.inertia
     }
 
     /// [`Self::accel`] with the pitch state `p` (the dynamic hinge's coupling to the
@@ -600,7 +605,8 @@ impl Mechanics {
         omega: f64,
     ) -> ([f64; 2], [f64; 8]) {
         let tau = torque(t, omega);
-        let (passive, p, l) = self.passive_loaded(phi, omega);
+        let air = self.air_rate(phi, omega);
+        let (passive, p, l) = self.passive_loaded(phi, omega, air);
         (
             [omega, (tau - passive) * inv_i],
             [
@@ -611,7 +617,7 @@ impl Mechanics {
                 p[3],
                 l * omega,
                 l,
-                self.lift(self.air_rate(phi, omega)),
+                self.lift(air),
             ],
         )
     }
@@ -686,7 +692,8 @@ impl Mechanics {
         p: PitchState,
     ) -> ([f64; 4], [f64; 8]) {
         let tau = torque(t, omega);
-        let (passive, pw, l) = self.passive_loaded(phi, omega);
+        let air = self.air_rate(phi, omega);
+        let (passive, pw, l) = self.passive_loaded(phi, omega, air);
         let mesh = if x.gear_mesh > 0.0 {
             x.gear_mesh * tau.abs() * (omega / COULOMB_SMOOTHING_RAD_S).tanh()
         } else {
@@ -702,7 +709,7 @@ impl Mechanics {
             None => (
                 [(tau - passive - mesh) / self.inertia, 0.0],
                 PitchForces::default(),
-                x.qs.lift(self.air_rate(phi, omega)),
+                x.qs.lift(air),
             ),
         };
         let td = p.theta_dot;

@@ -150,7 +150,7 @@ pub struct FlightRun {
     /// unless recorded).
     pub lift_n: Vec<[f64; 2]>,
     /// Each wing's passive pitch at the period end `[left, right]`, at the air-relative
-    /// stroke rate `φ' + Ω_z` the wing loop used (rad; empty unless recorded).
+    /// stroke rate the wing loop used ([`WingPeriod::frame`]; rad; empty unless recorded).
     pub pitch_rad: Vec<[f64; 2]>,
     /// The dampers' force on the body (body frame, N; empty unless recorded).
     pub damper_force_n: Vec<Vector3<f64>>,
@@ -629,8 +629,8 @@ fn fly<P: Plant>(
     let progress_every = (n / 100).max(1);
     for k in 0..n {
         let (a0, b0) = (l.mech_state(), r.mech_state());
-        // The body's yaw acceleration of the last period, about each (parallel) stroke axis,
-        // and its yaw rate now (both stroke axes are the body z).
+        // The body's yaw acceleration of the last period, about each (parallel) stroke axis
+        // (both stroke axes are the body z).
         let frame_torque = af.rotor_coupling * yaw_accel;
         // The body's motion as each wing's air sees it over this period (the body state
         // at its start, also what the wing loads below take).

@@ -425,28 +425,17 @@ pub fn captive_slopes(
                 "must cover the captive window with at least one whole stroke cycle",
             )
         })?;
-        let mut acc = [0.0; 6];
-        for p in &run.wing_periods[k0..k1] {
-            for (i, wp) in p.iter().enumerate() {
-                let (f, t, _) = load(&af, i, &qs, wp, &c.velocity, &c.omega, period);
-                for r in 0..3 {
-                    acc[r] += f[r];
-                    acc[r + 3] += t[r];
-                }
-            }
-        }
-        Ok(acc.map(|x| x / (k1 - k0) as f64))
+        let periods = &run.wing_periods[k0..k1];
+        Ok(mean_wing_load(&af, &qs, periods, &c.velocity, &c.omega, period).0)
     };
     // The 12 captive flights (± a step of each component) are independent: in parallel.
     let steps: Vec<(usize, f64, Captive)> = (0..12)
         .map(|j| {
             let (c, sign) = (j / 2, if j % 2 == 0 { 1.0 } else { -1.0 });
-            let step = if c < 3 { o.speed_step } else { o.rate_step };
-            let mut e = [Vector3::zeros(), Vector3::zeros()];
-            e[c / 3][c % 3] = sign * step;
+            let (step, e) = column_step(c, o);
             let motion = Captive {
-                velocity: base + e[0],
-                omega: e[1],
+                velocity: base + sign * e[0],
+                omega: sign * e[1],
             };
             (c, step, motion)
         })
@@ -500,21 +489,8 @@ pub fn slopes_of_run(
     climb /= n;
     // The base: hovering at the mean climb speed, not rotating.
     let base_v = Vector3::new(0.0, 0.0, v_mean.z);
-    let mean_load = |v: &Vector3<f64>, w: &Vector3<f64>| -> ([f64; 6], f64) {
-        let mut acc = [0.0; 6];
-        let mut fz = 0.0;
-        for p in periods {
-            for (i, wp) in p.iter().enumerate() {
-                let (f, t, z) = load(&af, i, &qs, wp, v, w, period);
-                for c in 0..3 {
-                    acc[c] += f[c];
-                    acc[c + 3] += t[c];
-                }
-                fz += z;
-            }
-        }
-        (acc.map(|x| x / n), fz / n)
-    };
+    let mean_load =
+        |v: &Vector3<f64>, w: &Vector3<f64>| mean_wing_load(&af, &qs, periods, v, w, period);
     let (_, thrust) = mean_load(&base_v, &Vector3::zeros());
     let (_, thrust_at_rest) = mean_load(&Vector3::zeros(), &Vector3::zeros());
     let mut wings = LoadJacobian::zeros();
@@ -522,9 +498,7 @@ pub fn slopes_of_run(
     let d = af.dampers;
     let v_i = d.map_or(0.0, |d| d.induced_velocity(thrust));
     for c in 0..6 {
-        let step = if c < 3 { o.speed_step } else { o.rate_step };
-        let mut e = [Vector3::zeros(), Vector3::zeros()];
-        e[c / 3][c % 3] = step;
+        let (step, e) = column_step(c, o);
         let (vp, wp) = (base_v + e[0], e[1]);
         let (vm, wm) = (base_v - e[0], -e[1]);
         let (lp, _) = mean_load(&vp, &wp);
@@ -558,16 +532,40 @@ pub fn slopes_of_run(
     })
 }
 
-fn load(
+/// Both wings' load on the body averaged over `periods` at the body motion `v`, `w` (body
+/// frame): `([F, M], F_z)`, the force and moment about the centre of mass and the wings'
+/// body-z force (N, N·m).
+fn mean_wing_load(
     af: &Airframe,
-    i: usize,
     qs: &crate::plant::blade_element::QuasiSteady,
-    wp: &WingPeriod,
+    periods: &[[WingPeriod; 2]],
     v: &Vector3<f64>,
     w: &Vector3<f64>,
     period: f64,
-) -> (Vector3<f64>, Vector3<f64>, f64) {
-    wing_load(af, i, qs, wp, v, w, period)
+) -> ([f64; 6], f64) {
+    let mut acc = [0.0; 6];
+    let mut fz = 0.0;
+    for p in periods {
+        for (i, wp) in p.iter().enumerate() {
+            let (f, t, z) = wing_load(af, i, qs, wp, v, w, period);
+            for c in 0..3 {
+                acc[c] += f[c];
+                acc[c + 3] += t[c];
+            }
+            fz += z;
+        }
+    }
+    let n = periods.len() as f64;
+    (acc.map(|x| x / n), fz / n)
+}
+
+/// Column `c` of a load Jacobian (`v_x, v_y, v_z, ω_x, ω_y, ω_z`): its step (`o`'s speed
+/// or rate step) and the step as `[velocity, angular velocity]`.
+fn column_step(c: usize, o: &ModeOptions) -> (f64, [Vector3<f64>; 2]) {
+    let step = if c < 3 { o.speed_step } else { o.rate_step };
+    let mut e = [Vector3::zeros(), Vector3::zeros()];
+    e[c / 3][c % 3] = step;
+    (step, e)
 }
 
 /// `s` with the chassis mass changed so that the weight is the wings' thrust over
@@ -644,8 +642,8 @@ pub fn unresolved_tilt_moment(
             let w = run.omega[j];
             let base = Vector3::new(0.0, 0.0, vb.z);
             for (i, wp) in run.wing_periods[j].iter().enumerate() {
-                let (_, t0, _) = load(&af, i, &qs, wp, &base, &Vector3::zeros(), period);
-                let (_, t1, _) = load(&af, i, &qs, wp, &vb, &w, period);
+                let (_, t0, _) = wing_load(&af, i, &qs, wp, &base, &Vector3::zeros(), period);
+                let (_, t1, _) = wing_load(&af, i, &qs, wp, &vb, &w, period);
                 m_rest += t0[row - 3];
                 m_act += t1[row - 3];
             }
